@@ -499,3 +499,114 @@ fn energy_balance_of_a_ring_of_twelve_jenkins_blades_under_eq13() -> Result<()> 
     );
     Ok(())
 }
+
+/// One dof `q̈ + 0.02 q̇ + q + λ = 0.6 cos 0.8t` on a grounded Jenkins contact
+/// (`u = −q`, `k_t = 5`, `N = 1`) whose slider has the falling Stribeck curve
+/// `g(v) = 0.25 + 0.15 e^{−|v|/0.1}` (`α = 1`: `g'(0) ≠ 0`, the worst case).
+fn stribeck_jenkins_oscillator() -> Result<MechanicalSystem<Slider, Harmonic>> {
+    let m = Matrices::diagonal(&[1.0], &[0.02], &[1.0])?;
+    let law = CoulombStribeck::new(Stribeck::new(0.4, 0.25, 0.1, 1.0)?);
+    let c = Contact::grounded(0, 1.0, law)?.with_tangential_stiffness(5.0)?;
+    MechanicalSystem::new(m, vec![c], Harmonic::per_body(0.8, vec![0.6], vec![0.0])?)
+}
+
+#[test]
+fn stribeck_jenkins_slider_power_is_non_negative_and_the_energy_audit_closes() -> Result<()> {
+    // Physics: the slider's power λ ṡ (ṡ = u̇ − λ̇/k_t, the spring λ = k_t (u − s))
+    // must be ≥ 0 at every instant; slip ends where the slider stops (ṡ = 0),
+    // which with a falling g comes before u̇ reverses. Audit:
+    // W_in = ΔE_mech + ΔE_spring + W_visc + ∫ λ ṡ dt + Σ (spring energy dropped
+    // at a breakaway, where λ falls from N f_s to N g(u̇)).
+    type Sys = MechanicalSystem<Slider, Harmonic>;
+    let sys: Sys = stribeck_jenkins_oscillator()?;
+    let kt = 5.0;
+    let (t_end, samples) = (60.0, 60_000usize);
+    let grid: Vec<f64> = (0..=samples)
+        .map(|k| t_end * k as f64 / samples as f64)
+        .collect();
+    let tol = Tolerances::new(1e-10, 1e-12)?;
+    let opts = SolveOptions::new(Output::Grid(grid)).record_mode_switches();
+    let y0 = sys.rest_state();
+    let traj = solve(&sys, &mut Dopri5::new(tol), &y0, (0.0, t_end), &opts)?;
+    let si = sys.contact_state_index(0).expect("slider");
+    let spring = |y: &[f64]| kt * (sys.relative_displacement(0, y) - y[si]);
+    // 1. pointwise: λ ṡ ≥ 0, and the spring carries the contact force (λ = k_t (u − s)
+    //    also in slip, where s is integrated)
+    let mut p_min = f64::INFINITY;
+    let mut p_max: f64 = 0.0;
+    let mut spring_err: f64 = 0.0;
+    for k in 0..=samples {
+        let (t, y) = (traj.time(k), traj.state(k));
+        let p = sys.contact_dissipation(0, t, y);
+        p_min = p_min.min(p);
+        p_max = p_max.max(p);
+        spring_err = spring_err.max((sys.contact_force(0, t, y) - spring(y)).abs());
+    }
+    assert!(p_max > 0.05, "the slider must slip: peak power {p_max}");
+    assert!(p_min >= -1e-12 * p_max, "negative slider power {p_min:e}");
+    assert!(spring_err < 2e-7, "λ − k_t (u − s) up to {spring_err:e}");
+    // 2. some slip phase ended with the contact still moving (|u̇| well above the
+    //    tolerance): the old criterion (slip until u̇ reverses) would have kept
+    //    the slider moving backwards under its force there
+    let ends: Vec<f64> = traj
+        .events
+        .iter()
+        .filter(|e| e.y[si + 1].abs() == 1.0)
+        .map(|e| sys.relative_velocity(0, &e.y).abs())
+        .collect();
+    assert!(ends.len() >= 12, "{} slip phases", ends.len());
+    let early = ends.iter().copied().fold(0.0, f64::max);
+    assert!(early > 1e-3, "slips all end at u̇ = 0 (max |u̇| {early:e})");
+    // 3. the audit: trapezoid per grid interval, split at the switches (left
+    //    limit from the record, right limit from the switched state)
+    let energy = |y: &[f64]| sys.mechanical_energy(y) + sys.contact_energy(0, y);
+    let powers = |t: f64, y: &[f64]| {
+        (
+            sys.input_power(t, y),
+            sys.viscous_power(y),
+            sys.contact_dissipation(0, t, y),
+        )
+    };
+    let (mut w_in, mut w_visc, mut w_slider, mut w_jump) = (0.0, 0.0, 0.0, 0.0);
+    let mut ev = traj.events.iter().peekable();
+    for k in 0..samples {
+        let (ta, tb) = (traj.time(k), traj.time(k + 1));
+        let (mut t0, mut p0) = (ta, powers(ta, traj.state(k)));
+        while let Some(e) = ev.peek() {
+            if e.t > tb {
+                break;
+            }
+            let pl = powers(e.t, &e.y);
+            let mut after = e.y.clone();
+            let EventSource::Guard(g) = e.source else {
+                panic!("only mode switches are recorded")
+            };
+            sys.switch_mode(g, e.t, &mut after);
+            w_jump += energy(&e.y) - energy(&after);
+            let h = e.t - t0;
+            w_in += 0.5 * h * (p0.0 + pl.0);
+            w_visc += 0.5 * h * (p0.1 + pl.1);
+            w_slider += 0.5 * h * (p0.2 + pl.2);
+            (t0, p0) = (e.t, powers(e.t, &after));
+            ev.next();
+        }
+        let pb = powers(tb, traj.state(k + 1));
+        let h = tb - t0;
+        w_in += 0.5 * h * (p0.0 + pb.0);
+        w_visc += 0.5 * h * (p0.1 + pb.1);
+        w_slider += 0.5 * h * (p0.2 + pb.2);
+    }
+    let delta_e = energy(traj.state(samples)) - energy(traj.state(0));
+    let balance = w_in - delta_e - w_visc - w_slider - w_jump;
+    eprintln!(
+        "Stribeck Jenkins: W_in {w_in:.6}, ΔE {delta_e:.6}, W_visc {w_visc:.6}, \
+         W_slider {w_slider:.6}, W_jump {w_jump:.6}, residual {balance:e}, min power {p_min:e}"
+    );
+    assert!(w_jump >= 0.0, "breakaway jumps dissipate: {w_jump}");
+    assert!(w_slider > 0.2 * w_in, "friction must matter");
+    assert!(
+        balance.abs() < 1e-6 * w_in,
+        "energy balance residual {balance:e}"
+    );
+    Ok(())
+}

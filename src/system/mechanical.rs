@@ -24,7 +24,11 @@
 //! * a **Jenkins** contact (a tangential spring `k_t` in series with a
 //!   Coulomb–Stribeck slider at position `s_j`) transmits
 //!   `λ_j = k_t (u_j − s_j)` while it sticks (`|λ_j| < N_j f_s`, `ṡ_j = 0`) and
-//!   `λ_j = N_j sign(u̇_j) g(u̇_j)` while it slips, until `u̇_j` reverses.
+//!   `λ_j = N_j sign(u̇_j) g(u̇_j)` while it slips, the slider moving at
+//!   `ṡ_j = u̇_j − λ̇_j/k_t` (so `λ_j = k_t (u_j − s_j)` throughout) until it
+//!   stops (`ṡ_j = 0`; where `u̇_j` reverses for a Coulomb slider): the slider
+//!   power `λ_j ṡ_j ≥ 0` pointwise, also with a falling Stribeck curve
+//!   (`docs/model.md`, sec. 9).
 //!
 //! This is the crate's convention of `docs/model.md`, sec. 1: for a contact
 //! built with [`Contact::between`]`(a, b, …)`, `w = e_b − e_a`, the body is `a`
@@ -267,9 +271,9 @@ fn check_dofs(n: usize) -> Result<()> {
 ///
 /// * plain: `λ = N f(u̇, z)`;
 /// * Jenkins: stick `λ = k_t (u − s)` while `|λ| < N f_s`, slip
-///   `λ = N sign(u̇) g(u̇)` until `u̇` reverses (the slider position `s` is
-///   then reset so that the spring carries `±N f_s`; against a moving surface a
-///   stuck slider rides along, `ṡ = −v`). The slider uses the law's
+///   `λ = N sign(u̇) g(u̇)` with the slider moving at `ṡ = u̇ − λ̇/k_t` until it
+///   stops (`ṡ = 0`, where `u̇` reverses for a Coulomb slider); against a
+///   moving surface a stuck slider rides along, `ṡ = −v`. The slider uses the law's
 ///   [`FrictionLaw::static_coefficient`] and [`FrictionLaw::slip_coefficient`],
 ///   so it needs a holding-force law ([`CoulombStribeck`](crate::friction::CoulombStribeck)
 ///   or [`Switch`](crate::friction::Switch), whose band is not used).
@@ -1154,6 +1158,7 @@ impl<L: FrictionLaw, E: Excitation> MechanicalSystem<L, E> {
             dy[s * i + 1] = acc;
         }
         let mut sticking_holding = false;
+        let mut jenkins_slipping = false;
         for j in 0..self.contacts.len() {
             let lam = match self.kinds[j] {
                 Kind::Dynamic => {
@@ -1169,9 +1174,12 @@ impl<L: FrictionLaw, E: Excitation> MechanicalSystem<L, E> {
                 }
                 Kind::Jenkins => {
                     // a stuck slider rides on the counter-surface: with u = wᵀq
-                    // (surface travel not included) s moves at −v
+                    // (surface travel not included) s moves at −v; a slipping
+                    // one moves at ṡ = u̇ − λ̇/k_t − v (set below, λ̇ needs ü)
                     if y[self.slot[j] + 1].abs() != 1.0 {
                         dy[self.slot[j]] = -self.contacts[j].surface_velocity;
+                    } else {
+                        jenkins_slipping = true;
                     }
                     self.free_force(j, y)
                 }
@@ -1197,6 +1205,53 @@ impl<L: FrictionLaw, E: Excitation> MechanicalSystem<L, E> {
                 }
             }
         }
+        if jenkins_slipping {
+            // slipping sliders: ṡ = u̇ − λ̇/k_t (relative to the surface) with
+            // λ̇ = N g'(u̇) ü from the accelerations just assembled
+            for j in 0..self.contacts.len() {
+                if self.kinds[j] != Kind::Jenkins || y[self.slot[j] + 1].abs() != 1.0 {
+                    continue;
+                }
+                let mut udd = 0.0;
+                for (d, c) in self.w.lane(j) {
+                    udd += c * dy[s * d + 1];
+                }
+                dy[self.slot[j]] =
+                    self.slider_velocity(j, y, udd) - self.contacts[j].surface_velocity;
+            }
+        }
+    }
+
+    /// Slider velocity of slipping Jenkins contact `j` relative to the
+    /// counter-surface, `ṡ = u̇ − λ̇/k_t`, `λ = N g(u̇) sign`, `λ̇ = N g'(u̇) ü`
+    /// (`udd` is `ü`); exactly `u̇` for a Coulomb slider (`g' = 0`).
+    #[inline]
+    fn slider_velocity(&self, j: usize, y: &[f64], udd: f64) -> f64 {
+        let c = &self.contacts[j];
+        let v = self.u_dot(j, y);
+        let df = c.law.slip_coefficient(v, y[self.slot[j] + 1]).1;
+        if df == 0.0 {
+            return v;
+        }
+        let kt = c.tangential_stiffness.unwrap_or(1.0);
+        v - c.normal_load * df * udd / kt
+    }
+
+    /// [`Self::slider_velocity`] with `ü` from the full accelerations at `(t, y)`.
+    fn slider_velocity_at(&self, j: usize, t: f64, y: &[f64]) -> f64 {
+        let c = &self.contacts[j];
+        let df = c
+            .law
+            .slip_coefficient(self.u_dot(j, y), y[self.slot[j] + 1])
+            .1;
+        if df == 0.0 {
+            return self.u_dot(j, y);
+        }
+        let mut udd = 0.0;
+        for (d, w) in self.w.lane(j) {
+            udd += w * self.acceleration(d, t, y);
+        }
+        self.slider_velocity(j, y, udd)
     }
 
     fn jacobian_impl<J: JacobianSink + ?Sized>(&self, y: &[f64], jac: &mut J) {
@@ -1244,6 +1299,10 @@ impl<L: FrictionLaw, E: Excitation> MechanicalSystem<L, E> {
                 Kind::Jenkins => {
                     let m = y[self.slot[j] + 1];
                     if m.abs() == 1.0 {
+                        // ṡ = wᵀq̇ − λ̇/k_t: the λ̇ term (through ü) is left out
+                        for (col, wc) in self.w.lane(j) {
+                            jac.add(self.slot[j], s * col + 1, wc);
+                        }
                         (
                             nl * c.law.slip_coefficient(self.u_dot(j, y), m).1,
                             0.0,
@@ -1300,6 +1359,46 @@ impl<L: FrictionLaw, E: Excitation> MechanicalSystem<L, E> {
         }
     }
 
+    /// The `λ̇` term of a slipping Stribeck slider's rate in the dense
+    /// Jacobian: `ṡ = u̇ − N g'(u̇) ü / k_t`, so its row gains
+    /// `−(N/k_t) (g''(u̇) ü ∂u̇/∂y + g'(u̇) wᵀ ∂q̈/∂y)` (`g''` by a central
+    /// difference of `g'`). The block Jacobian leaves it out (it couples
+    /// dofs two apart).
+    fn slider_rows(&self, t: f64, y: &[f64], jac: &mut DMatrix<f64>) {
+        let s = self.stride;
+        for j in 0..self.contacts.len() {
+            if self.kinds[j] != Kind::Jenkins || y[self.slot[j] + 1].abs() != 1.0 {
+                continue;
+            }
+            let m = y[self.slot[j] + 1];
+            let c = &self.contacts[j];
+            let v = self.u_dot(j, y);
+            let df = c.law.slip_coefficient(v, m).1;
+            if df == 0.0 {
+                continue;
+            }
+            let h = 1e-6 * (1.0 + v.abs());
+            let ddf = (c.law.slip_coefficient(v + h, m).1 - c.law.slip_coefficient(v - h, m).1)
+                / (2.0 * h);
+            let mut udd = 0.0;
+            for (d, w) in self.w.lane(j) {
+                udd += w * self.acceleration(d, t, y);
+            }
+            let scale = c.normal_load / c.tangential_stiffness.unwrap_or(1.0);
+            let row = self.slot[j];
+            for col in 0..self.dim {
+                let mut dudd = 0.0;
+                for (d, w) in self.w.lane(j) {
+                    dudd += w * jac[(s * d + 1, col)];
+                }
+                jac[(row, col)] -= scale * df * dudd;
+            }
+            for (d, w) in self.w.lane(j) {
+                jac[(row, s * d + 1)] -= scale * ddf * udd * w;
+            }
+        }
+    }
+
     /// Full `q̈_r` (for the Jenkins dissipation in Stribeck slip).
     fn acceleration(&self, r: usize, t: f64, y: &[f64]) -> f64 {
         let mut acc = self.free_acceleration(r, t, y);
@@ -1326,7 +1425,8 @@ impl<L: FrictionLaw, E: Excitation> MechanicalSystem<L, E> {
             Kind::Jenkins => {
                 let m = y[self.slot[j] + 1];
                 if m.abs() == 1.0 {
-                    m * v
+                    // slip lasts while the slider moves along m (λ ṡ ≥ 0)
+                    m * self.slider_velocity_at(j, t, y)
                 } else {
                     // stick: ends where the spring force reaches ∓N f_s (the
                     // opposite side) or ±N f_s again with u̇ along the last slip;
@@ -1366,18 +1466,31 @@ impl<L: FrictionLaw, E: Excitation> MechanicalSystem<L, E> {
     fn switch_impl(&self, k: usize, t: f64, y: &mut [f64]) {
         let j = self.moded[k];
         let c = &self.contacts[j];
-        let f_s = c.law.static_coefficient();
         match self.kinds[j] {
             Kind::Jenkins => {
                 let mi = self.slot[j] + 1;
                 let m = y[mi];
+                let kt = c.tangential_stiffness.unwrap_or(1.0);
                 if m.abs() == 1.0 {
-                    // slip → stick where u̇ reverses: the spring carries ±N f_s
-                    let kt = c.tangential_stiffness.unwrap_or(1.0);
-                    y[self.slot[j]] = self.u(j, y) - m * c.normal_load * f_s / kt;
+                    // slip → stick where the slider stops (ṡ = 0; where u̇
+                    // reverses for a Coulomb slider): the spring keeps the
+                    // slip force N g(u̇) (±N f_s for Coulomb)
+                    let lam = c.normal_load * c.law.slip_coefficient(self.u_dot(j, y), m).0;
+                    y[self.slot[j]] = self.u(j, y) - lam / kt;
                     y[mi] = m * JENKINS_STICK;
                 } else {
-                    y[mi] = signum(self.jenkins_spring(j, y));
+                    // stick → slip at |λ| = N f_s: the slider takes the slip
+                    // force N g(u̇) ≤ N f_s at once (a forward jump of s, the
+                    // spring energy drop dissipated); if it would then move
+                    // against its force (a falling g near u̇ = 0), it sticks
+                    // again at the dropped force
+                    let d = signum(self.jenkins_spring(j, y));
+                    y[mi] = d;
+                    let lam = c.normal_load * c.law.slip_coefficient(self.u_dot(j, y), d).0;
+                    y[self.slot[j]] = self.u(j, y) - lam / kt;
+                    if d * self.slider_velocity_at(j, t, y) <= 0.0 {
+                        y[mi] = d * JENKINS_STICK;
+                    }
                 }
             }
             _ => {
@@ -1420,8 +1533,14 @@ impl<L: FrictionLaw, E: Excitation> MechanicalSystem<L, E> {
                     if lam.abs() >= limit {
                         // spring beyond the slider's strength: the slider has slipped
                         let kt = c.tangential_stiffness.unwrap_or(1.0);
-                        y[si] = self.u(j, y) - d * limit / kt;
-                        y[si + 1] = if d * v > 0.0 { d } else { d * JENKINS_STICK };
+                        if d * v > 0.0 {
+                            let lam = c.normal_load * c.law.slip_coefficient(v, d).0;
+                            y[si] = self.u(j, y) - lam / kt;
+                            y[si + 1] = d;
+                        } else {
+                            y[si] = self.u(j, y) - d * limit / kt;
+                            y[si + 1] = d * JENKINS_STICK;
+                        }
                     } else {
                         y[si + 1] = d * JENKINS_STICK;
                     }
@@ -1497,6 +1616,7 @@ impl<L: FrictionLaw, E: Excitation> OdeJacobian for MechanicalSystem<L, E> {
         if self.any_holding {
             self.project_holding(t, y, jac);
         }
+        self.slider_rows(t, y, jac);
     }
     /// Block-(cyclic-)tridiagonal with one block per degree of freedom when
     /// every coupling of `M⁻¹K`, `M⁻¹C` and of the contacts (`M⁻¹w_j` against
@@ -1567,18 +1687,8 @@ impl<L: FrictionLaw, E: Excitation> FrictionSystem for MechanicalSystem<L, E> {
                 if m.abs() != 1.0 {
                     return 0.0;
                 }
-                let (f, df) = c.law.slip_coefficient(v, m);
-                let lam = c.normal_load * f;
-                let mut lam_dot = 0.0;
-                if df != 0.0 {
-                    let mut udd = 0.0;
-                    for (d, w) in self.w.lane(j) {
-                        udd += w * self.acceleration(d, t, y);
-                    }
-                    lam_dot = c.normal_load * df * udd;
-                }
-                let kt = c.tangential_stiffness.unwrap_or(1.0);
-                lam * (v - lam_dot / kt)
+                let lam = c.normal_load * c.law.slip_coefficient(v, m).0;
+                lam * self.slider_velocity_at(j, t, y)
             }
         }
     }
