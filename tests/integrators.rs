@@ -508,3 +508,90 @@ fn a_stop_time_a_few_ulps_after_a_kink_is_reached() {
         assert_eq!(traj.time(0), stop);
     }
 }
+
+/// The damped oscillator with a kink of the "excitation" one ulp after each
+/// multiple of `T`: a stroboscopic stop time `kT` that misses its pulse edge
+/// by rounding.
+struct UlpEdge(f64);
+impl OdeSystem for UlpEdge {
+    fn dim(&self) -> usize {
+        2
+    }
+    fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
+        Damped.rhs(t, y, dy)
+    }
+    fn next_kink(&self, t: f64) -> Option<f64> {
+        let k = (t / self.0).floor().max(0.0);
+        (0..3)
+            .map(|m| {
+                let e = (k + m as f64) * self.0;
+                f64::from_bits(e.to_bits() + 1)
+            })
+            .find(|&e| e > t)
+    }
+}
+impl stickslip::system::OdeJacobian for UlpEdge {
+    fn jacobian(&self, _t: f64, _y: &[f64], jac: &mut nalgebra::DMatrix<f64>) {
+        jac.fill(0.0);
+        jac[(0, 1)] = 1.0;
+        jac[(1, 0)] = -1.0;
+        jac[(1, 1)] = -2.0 * ZETA;
+    }
+}
+
+#[test]
+fn a_stop_time_one_ulp_before_a_kink_does_not_underflow_the_step() {
+    // solve to T, then on to 2T, 3T: the cached kink T + ulp lies one ulp
+    // ahead of the integrator's time (was StepSizeTooSmall, h = 1 ulp)
+    let period = 2.0 * PI / 1.18265116279069771;
+    let sys = UlpEdge(period);
+    let tol = Tolerances::new(1e-10, 1e-12).unwrap();
+    for integ in [
+        Box::new(Dopri5::new(tol)) as Box<dyn Integrator<UlpEdge>>,
+        Box::new(Rk4::new(0.01).unwrap()),
+        Box::new(stickslip::integrate::Rodas4::new(tol)),
+    ] {
+        let mut integ = integ;
+        let opts = SolveOptions::new(Output::Final);
+        solve(&sys, integ.as_mut(), &[1.0, 0.0], (0.0, period), &opts).unwrap();
+        for k in 2..=40 {
+            let t_end = k as f64 * period;
+            let traj = solve_more(&sys, integ.as_mut(), t_end, &opts)
+                .unwrap_or_else(|f| panic!("solve_more to {t_end}: {}", f.error));
+            let y = traj.state(0);
+            let ex = exact(t_end);
+            assert!(
+                (y[0] - ex[0]).abs() < 1e-6 && (y[1] - ex[1]).abs() < 1e-6,
+                "{y:?} vs {ex:?} at {t_end}"
+            );
+        }
+    }
+}
+
+#[test]
+fn steady_state_of_a_six_blade_chain_under_eq13_reaches_its_stroboscopic_stop_times() {
+    // the reported case: 6 blades, arctangent contacts, the 1-ND running wave
+    // of eq. 13; every stop time kT falls on a pulse edge of blade 0 and the
+    // rounded edge lay an ulp ahead (StepSizeTooSmall at t ≈ 15.94, h = 1.8e-15)
+    use stickslip::analysis::steady::{steady_state, SteadyOptions};
+    use stickslip::prelude::*;
+    use stickslip::system::ChainParams;
+    let omega = 1.18265116279069771;
+    let law = Arctangent::new(Stribeck::coulomb(0.3).unwrap(), 100.0).unwrap();
+    let wave =
+        RampedHalfSine::running_wave(1.0, stickslip::presets::PULSE_RAMP, omega, 6, 1).unwrap();
+    let params = ChainParams {
+        damping: 0.01,
+        normal_load: 0.4,
+        coupling: stickslip::presets::kappa_open(),
+    };
+    let sys: CyclicChain<6, _, _> = CyclicChain::uniform(law, wave, params).unwrap();
+    let opts = SteadyOptions::new(2.0 * PI / omega)
+        .unwrap()
+        .min_periods(6)
+        .max_periods(6);
+    let mut integ = Dopri5::new(Tolerances::new(1e-10, 1e-12).unwrap());
+    let s = steady_state(&sys, &mut integ, &sys.rest_state(), 0.0, &opts).unwrap();
+    assert_eq!(s.periods, 6);
+    assert!((s.t - 12.0 * PI / omega).abs() < 1e-12);
+}

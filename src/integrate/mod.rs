@@ -382,11 +382,14 @@ pub(crate) struct KinkCache {
 
 impl KinkCache {
     pub(crate) fn get<S: OdeSystem + ?Sized>(&mut self, sys: &S, t: f64) -> Option<f64> {
-        let stale = !self.valid || t < self.valid_from || self.next.is_some_and(|k| t >= k);
+        // kinks closer than a few ulps to t (coincident pulse edges of
+        // different blades, rounded apart; a stop time that falls on a pulse
+        // edge, the step snapped onto the stop time and the rounded edge an ulp
+        // after it) count as passed: also a cached one, else the next step is
+        // that ulp long (StepSizeTooSmall)
+        let tiny = 64.0 * f64::EPSILON * t.abs().max(1.0);
+        let stale = !self.valid || t < self.valid_from || self.next.is_some_and(|k| k - t <= tiny);
         if stale {
-            // kinks closer than a few ulps to t (coincident pulse edges of
-            // different blades, rounded apart) count as passed
-            let tiny = 64.0 * f64::EPSILON * t.abs().max(1.0);
             let mut from = t;
             self.next = loop {
                 match sys.next_kink(from) {
