@@ -241,11 +241,11 @@ fn converted_oscillators_follow_the_same_trajectory() -> Result<()> {
         .zip(&b)
         .map(|(x, y)| max_abs_diff(x, y))
         .fold(0.0, f64::max);
-    // Not bit for bit: since the robustness fixes, `Belt` projects the
-    // velocity onto `v_rel = 0` at a set-valued switch and offsets its slip
-    // guard by the round-off level of `v_rel`; `MechanicalSystem` does
-    // neither yet, so the two differ at the integration-error level.
-    assert!(worst < 1e-6, "belt differs by {worst:e}");
+    // `MechanicalSystem` projects the velocity onto `u̇ = 0` at a set-valued
+    // switch and offsets its slip guard by the round-off level of `u̇`, as
+    // `Belt` does (before, the two differed by 1.8e-8)
+    eprintln!("converted belt differs by {worst:e}");
+    assert_eq!(worst, 0.0, "belt differs by {worst:e}");
     Ok(())
 }
 

@@ -525,13 +525,32 @@ fn set_valued_belt_mode_switches_equal_the_physical_boundaries() {
     exact.retain(|&t| t <= t_end);
     // (Rodas4 at 1e-8 used to fail with NonFinite at the first breakaway,
     // after switching back and forth four times within 2e-8)
-    for (rtol, rodas) in [(1e-10, false), (1e-6, false), (1e-6, true), (1e-8, true)] {
+    // the same belt as a MechanicalSystem (issue #10): the same guard offset and
+    // velocity projection, so the same switch count
+    let mech = belt.to_mechanical().unwrap();
+    for (rtol, rodas, general) in [
+        (1e-10, false, false),
+        (1e-6, false, false),
+        (1e-6, true, false),
+        (1e-8, true, false),
+        (1e-10, false, true),
+        (1e-6, false, true),
+        (1e-6, true, true),
+        (1e-8, true, true),
+    ] {
         let tol = Tolerances::new(rtol, 1e-2 * rtol).unwrap();
         let opts = SolveOptions::new(Output::Final).record_mode_switches();
-        let traj = if rodas {
-            solve(&belt, &mut Rodas4::new(tol), &y0, (0.0, t_end), &opts)
-        } else {
-            solve(&belt, &mut Dopri5::new(tol), &y0, (0.0, t_end), &opts)
+        let traj = match (rodas, general) {
+            (true, false) => solve(&belt, &mut Rodas4::new(tol), &y0, (0.0, t_end), &opts),
+            (false, false) => solve(&belt, &mut Dopri5::new(tol), &y0, (0.0, t_end), &opts),
+            (true, true) => {
+                let opts = SolveOptions::new(Output::Final).record_mode_switches();
+                solve(&mech, &mut Rodas4::new(tol), &y0, (0.0, t_end), &opts)
+            }
+            (false, true) => {
+                let opts = SolveOptions::new(Output::Final).record_mode_switches();
+                solve(&mech, &mut Dopri5::new(tol), &y0, (0.0, t_end), &opts)
+            }
         }
         .unwrap();
         let switches: Vec<f64> = traj
@@ -540,11 +559,15 @@ fn set_valued_belt_mode_switches_equal_the_physical_boundaries() {
             .filter(|e| matches!(e.source, EventSource::Guard(_)))
             .map(|e| e.t)
             .collect();
-        assert_eq!(switches.len(), exact.len(), "{rtol} {rodas}: {switches:?}");
+        assert_eq!(
+            switches.len(),
+            exact.len(),
+            "{rtol} {rodas} {general}: {switches:?}"
+        );
         for (s, e) in switches.iter().zip(&exact) {
             assert!(
                 (s - e).abs() < 1e3 * rtol.sqrt(),
-                "{rtol} {rodas}: switch at {s}, boundary at {e}"
+                "{rtol} {rodas} {general}: switch at {s}, boundary at {e}"
             );
         }
     }

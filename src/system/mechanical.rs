@@ -1072,17 +1072,7 @@ impl<L: FrictionLaw, E: Excitation> MechanicalSystem<L, E> {
     /// Row `r` of `q̈` from the structure, the excitation and every contact
     /// but the holding-force laws in stick.
     fn free_acceleration(&self, r: usize, t: f64, y: &[f64]) -> f64 {
-        let s = self.stride;
-        let mut acc = 0.0;
-        for (k, g) in self.g_rows.lane(r) {
-            acc += g * self.excitation.force(t, k);
-        }
-        for (c, a) in self.a_k.lane(r) {
-            acc -= a * y[s * c];
-        }
-        for (c, a) in self.a_c.lane(r) {
-            acc -= a * y[s * c + 1];
-        }
+        let mut acc = self.structural_acceleration(r, t, y);
         for j in 0..self.contacts.len() {
             if self.kinds[j] == Kind::Holding && y[self.slot[j]] == STICK {
                 continue;
@@ -1443,7 +1433,15 @@ impl<L: FrictionLaw, E: Excitation> MechanicalSystem<L, E> {
             _ => {
                 let eta = c.law.stick_band().unwrap_or(0.0);
                 let m = y[self.slot[j]];
-                if m != STICK {
+                if m != STICK && eta == 0.0 {
+                    // set-valued slip: `m u̇ ± ν` (ν the round-off level of u̇),
+                    // `+` while the contact accelerates along m (ü = μ (λ_hold −
+                    // λ_slip) at u̇ = 0, the unclamped holding force with this
+                    // contact's slip force included is that difference), as `Belt`
+                    let nu = self.velocity_noise(j, t, y);
+                    let accelerating = m * self.holding_raw(j, t, y) >= 0.0;
+                    m * v + if accelerating { nu } else { -nu }
+                } else if m != STICK {
                     m * v - eta
                 } else if eta > 0.0 {
                     eta - v.abs()
@@ -1451,6 +1449,60 @@ impl<L: FrictionLaw, E: Excitation> MechanicalSystem<L, E> {
                     f_s - (self.holding_raw(j, t, y) / c.normal_load).abs()
                 }
             }
+        }
+    }
+
+    /// Round-off level of `u̇_j = wᵀq̇ + v`: the rounding of the sum, and the
+    /// velocity change over the time resolution `ε|t|` of a located switch and
+    /// over the integration of a stick phase (acceleration scale
+    /// `|wᵀ a_struct| + μ_j N f_s`, time scale `1/ρ`) — `Belt`'s rule.
+    fn velocity_noise(&self, j: usize, t: f64, y: &[f64]) -> f64 {
+        let c = &self.contacts[j];
+        let s = self.stride;
+        let (mut vq, mut a) = (0.0, 0.0);
+        for (d, w) in self.w.lane(j) {
+            vq += (w * y[s * d + 1]).abs();
+            a += w * self.structural_acceleration(d, t, y);
+        }
+        let a = a.abs() + self.mu[j] * c.normal_load * c.law.static_coefficient();
+        64.0 * f64::EPSILON
+            * (c.surface_velocity.abs() + vq + a * (1.0 / self.stick_pull + t.abs()))
+    }
+
+    /// Row `r` of `q̈` from the structure and the excitation alone.
+    fn structural_acceleration(&self, r: usize, t: f64, y: &[f64]) -> f64 {
+        let s = self.stride;
+        let mut acc = 0.0;
+        for (k, g) in self.g_rows.lane(r) {
+            acc += g * self.excitation.force(t, k);
+        }
+        for (c, a) in self.a_k.lane(r) {
+            acc -= a * y[s * c];
+        }
+        for (c, a) in self.a_c.lane(r) {
+            acc -= a * y[s * c + 1];
+        }
+        acc
+    }
+
+    /// Projects `q̇` onto `u̇_j = 0` in the metric of `M` (`q̇ −= M⁻¹w_j u̇_j/μ_j`;
+    /// exactly `q̇_d = −v/w_d` for a one-dof direction with a lumped mass).
+    fn project_velocity(&self, j: usize, y: &mut [f64]) {
+        let s = self.stride;
+        let v = self.u_dot(j, y);
+        let mut w = self.w.lane(j);
+        let mut mw = self.mw.lane(j);
+        if let (Some((d, wd)), None, Some((r, _)), None) =
+            (w.next(), w.next(), mw.next(), mw.next())
+        {
+            if r == d {
+                y[s * d + 1] = -self.contacts[j].surface_velocity / wd;
+                return;
+            }
+        }
+        let k = v / self.mu[j];
+        for (r, m) in self.mw.lane(j) {
+            y[s * r + 1] -= m * k;
         }
     }
 
@@ -1497,6 +1549,11 @@ impl<L: FrictionLaw, E: Excitation> MechanicalSystem<L, E> {
                 let si = self.slot[j];
                 let eta = c.law.stick_band().unwrap_or(0.0);
                 let m = y[si];
+                if eta == 0.0 {
+                    // a set-valued switch happens on u̇_j = 0: what is left of u̇_j
+                    // is integration error, whose sign would decide the new mode
+                    self.project_velocity(j, y);
+                }
                 // the holding force is computed with this contact in stick
                 y[si] = STICK;
                 y[si] = if m != STICK {
