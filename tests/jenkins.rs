@@ -610,3 +610,50 @@ fn stribeck_jenkins_slider_power_is_non_negative_and_the_energy_audit_closes() -
     );
     Ok(())
 }
+
+#[test]
+fn stiff_jenkins_belt_breaks_away_early_by_a_stick_time_independent_of_k_t() -> Result<()> {
+    // Set-valued belt ẍ + x = N f(v0 − ẋ) (f_s = 0.4, f_d = 0.3, v0 = 0.2): the
+    // rigid contact re-sticks at x_r = 2x_d − x_b = 0.2 (ẋ = v0, holding force
+    // x_r) and breaks away after t_stick = (x_b − x_r)/v0 = 1. A Jenkins contact
+    // enters stick with its spring at the slip force N f_d = x_d, not x_r: the
+    // mass rings at ω = √(1 + k_t) with force λ = x + (x_d − x_r) cos ωt
+    // (amplitude m·a, independent of k_t), so λ first reaches N f_s at the first
+    // ringing peak after (x_b − x_d)/v0 = 0.5: the stick time converges to 0.5,
+    // not to 1, as k_t → ∞ (docs/model.md sec. 9).
+    let (n, f_s, f_d, v0) = (1.0, 0.4, 0.3, 0.2);
+    let (x_b, x_d) = (n * f_s, n * f_d);
+    let x_r = 2.0 * x_d - x_b;
+    for kt in [1e2, 1e3, 1e4, 1e5, 1e6] {
+        let m = Matrices::diagonal(&[1.0], &[0.0], &[1.0])?;
+        let c = Contact::grounded(0, n, stickslip::friction::StaticKinetic::new(f_s, f_d)?)?
+            .with_surface_velocity(v0)?
+            .with_tangential_stiffness(kt)?;
+        let sys = MechanicalSystem::new(m, vec![c], Zero)?;
+        let mut y0 = sys.state(0.0, &[x_r], &[v0])?;
+        let si = sys.contact_state_index(0).expect("slider");
+        y0[si] = sys.relative_displacement(0, &y0) - x_d / kt;
+        y0[si + 1] = 0.5; // stuck, last slip positive
+        let opts = SolveOptions::new(Output::Final).record_mode_switches();
+        let tol = Tolerances::new(1e-10, 1e-12)?;
+        let traj = solve(&sys, &mut Dopri5::new(tol), &y0, (0.0, 1.2), &opts)?;
+        let tb = traj
+            .events
+            .iter()
+            .find(|e| matches!(e.source, EventSource::Guard(0)))
+            .map(|e| e.t)
+            .expect("a breakaway");
+        let ring = 2.0 * PI / (1.0 + kt).sqrt();
+        let limit = (x_b - x_d) / v0;
+        eprintln!(
+            "k_t {kt:e}: breakaway at {tb:.6} (limit {limit}, ringing period {ring:.6}; rigid 1)"
+        );
+        assert!(
+            tb >= limit - 1e-9 && tb <= limit + 2.0 * ring,
+            "k_t {kt:e}: breakaway at {tb}"
+        );
+        // the rigid contact would still stick for half its stick time
+        assert!((x_b - x_r) / v0 - tb > 0.4);
+    }
+    Ok(())
+}
