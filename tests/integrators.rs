@@ -543,7 +543,7 @@ impl stickslip::system::OdeJacobian for UlpEdge {
 fn a_stop_time_one_ulp_before_a_kink_does_not_underflow_the_step() {
     // solve to T, then on to 2T, 3T: the cached kink T + ulp lies one ulp
     // ahead of the integrator's time (was StepSizeTooSmall, h = 1 ulp)
-    let period = 2.0 * PI / 1.18265116279069771;
+    let period = 2.0 * PI / 1.1826511627906977;
     let sys = UlpEdge(period);
     let tol = Tolerances::new(1e-10, 1e-12).unwrap();
     for integ in [
@@ -576,7 +576,7 @@ fn steady_state_of_a_six_blade_chain_under_eq13_reaches_its_stroboscopic_stop_ti
     use stickslip::analysis::steady::{steady_state, SteadyOptions};
     use stickslip::prelude::*;
     use stickslip::system::ChainParams;
-    let omega = 1.18265116279069771;
+    let omega = 1.1826511627906977;
     let law = Arctangent::new(Stribeck::coulomb(0.3).unwrap(), 100.0).unwrap();
     let wave =
         RampedHalfSine::running_wave(1.0, stickslip::presets::PULSE_RAMP, omega, 6, 1).unwrap();
