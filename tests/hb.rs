@@ -165,12 +165,27 @@ fn duffing_curve(
     stickslip::continuation::Branch,
     Hb<Arctangent>,
 ) {
+    duffing_curve_with_step(h, n_t, 0.05)
+}
+
+/// [`duffing_curve`] with the initial continuation step `step`.
+fn duffing_curve_with_step(
+    h: usize,
+    n_t: usize,
+    step: f64,
+) -> (
+    f64,
+    f64,
+    Vec<(f64, f64)>,
+    stickslip::continuation::Branch,
+    Hb<Arctangent>,
+) {
     let mut hb = duffing(h, n_t)
         .with_peak(0, 1)
         .unwrap()
         .with_stability(true);
     let x0 = hb.linear_guess(0.5).unwrap();
-    let settings = ContinuationSettings::new((0.5, 1.6), 0.05)
+    let settings = ContinuationSettings::new((0.5, 1.6), step)
         .unwrap()
         .tolerance(1e-12)
         .unwrap()
@@ -216,21 +231,49 @@ fn duffing_h7_matches_nlvib_example_01() {
 
 #[test]
 fn duffing_h15_agrees_with_h7_to_the_oracle_digits() {
-    // the harmonics above 7 carry less than 1e-7 of the response: H = 15 gives
-    // the same peak and folds to the 7 digits of the oracle
+    // The NLvib values are printed with 7 significant digits (6 decimals), so
+    // "7 digits" is agreement to the printed precision: every value rounds to
+    // the printed one, |ours − printed| ≤ 5e-7 (half a unit in the last digit).
+    // Measured (H = 15, N_t = 64): peak 1.268716736 / 2.830198059, folds
+    // 1.269601956 / 2.825016713 and 1.115700252 / 1.081870323.
+    // The truncation error itself is far below that: H = 7 and H = 15 agree to
+    // ~1e-12 (the harmonics above 7 carry < 1e-10 of the response), and the
+    // located points do not depend on the continuation step (fold bisection
+    // and peak location to the corrector tolerance).
     let (pw, pa, folds, _, _) = duffing_curve(15, 64);
+    println!("H = 15: peak {pw:.9} {pa:.9}, folds {folds:?}");
+    let printed = 5e-7;
     assert!(
-        (pw - 1.268717).abs() < 1e-6 && (pa - 2.830198).abs() < 1e-6,
+        (pw - 1.268717).abs() <= printed && (pa - 2.830198).abs() <= printed,
         "{pw} {pa}"
     );
+    assert_eq!(folds.len(), 2);
     assert!(
-        (folds[0].0 - 1.269602).abs() < 1e-6 && (folds[0].1 - 2.825017).abs() < 1e-6,
+        (folds[0].0 - 1.269602).abs() <= printed && (folds[0].1 - 2.825017).abs() <= printed,
         "{folds:?}"
     );
     assert!(
-        (folds[1].0 - 1.115700).abs() < 1e-6 && (folds[1].1 - 1.081870).abs() < 1e-6,
+        (folds[1].0 - 1.115700).abs() <= printed && (folds[1].1 - 1.081870).abs() <= printed,
         "{folds:?}"
     );
+    let (pw7, pa7, folds7, _, _) = duffing_curve(7, 32);
+    let (pws, pas, folds_s, _, _) = duffing_curve_with_step(15, 64, 0.013);
+    for (label, (w, a, f)) in [
+        ("H = 7", (pw7, pa7, &folds7)),
+        ("step 0.013", (pws, pas, &folds_s)),
+    ] {
+        assert!(
+            (w - pw).abs() < 1e-9 && (a - pa).abs() < 1e-9,
+            "{label}: peak {w} {a} against {pw} {pa}"
+        );
+        assert_eq!(f.len(), 2, "{label}");
+        for (p, q) in f.iter().zip(&folds) {
+            assert!(
+                (p.0 - q.0).abs() < 1e-9 && (p.1 - q.1).abs() < 1e-9,
+                "{label}: fold {p:?} against {q:?}"
+            );
+        }
+    }
 }
 
 #[test]
@@ -277,12 +320,47 @@ fn newton_solves_at_fixed_frequency_and_reports_failures() {
     assert!(sol.residual <= 1e-10 && sol.iterations > 0);
     // one iteration from far away cannot converge: the error says so
     let far = vec![10.0; hb.unknowns()];
-    let err = hb
+    let fail = hb
         .solve(&far, 1.0, &NewtonSettings::default().max_iterations(1))
         .unwrap_err();
     assert!(
-        matches!(err, Error::NoConvergence { iterations: 1, .. }),
-        "{err}"
+        matches!(fail.error, Error::NoConvergence { iterations: 1, .. }),
+        "{fail}"
+    );
+    // the last iterate comes back: one full Newton step from `far` (the line
+    // search accepts α = 1 here or a halving), with its residual norm and the
+    // history of ‖R‖∞; the residual reported is the one at `fail.x`
+    assert_eq!(
+        (fail.iterations, fail.history.len(), fail.omega),
+        (1, 2, 1.0)
+    );
+    assert!(fail.x != far && fail.x.iter().all(|v| v.is_finite()));
+    let mut r = vec![0.0; hb.unknowns()];
+    hb.residual(&fail.x, 1.0, &mut r).unwrap();
+    let norm = r.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+    assert_eq!(norm, fail.residual);
+    assert!(fail.residual < fail.history[0], "{:?}", fail.history);
+    // restarting from the last iterate of a short budget converges to the
+    // solution found from the linear guess
+    let short = hb
+        .solve(&x0, 1.0, &NewtonSettings::default().max_iterations(2))
+        .unwrap_err();
+    assert_eq!(short.history.len(), 3);
+    let again = hb.solve(&short.x, 1.0, &NewtonSettings::default()).unwrap();
+    let diff = again
+        .x
+        .iter()
+        .zip(&sol.x)
+        .fold(0.0_f64, |m, (a, b)| m.max((a - b).abs()));
+    assert!(diff < 1e-9 && again.iterations < sol.iterations, "{diff}");
+    // a residual that cannot be evaluated: the guess itself comes back
+    let bad = hb
+        .solve(&far, -1.0, &NewtonSettings::default())
+        .unwrap_err();
+    assert!(matches!(bad.error, Error::InvalidParameter { .. }), "{bad}");
+    assert_eq!(
+        (bad.iterations, bad.residual, &bad.x),
+        (0, f64::INFINITY, &far)
     );
 }
 

@@ -437,6 +437,66 @@ pub struct HbSolution {
     pub residual: f64,
 }
 
+/// A [`HarmonicBalance::solve`] that did not converge: the error and the
+/// last iterate, to restart from, inspect or pass to another method.
+///
+/// ```
+/// use stickslip::hb::{CubicSpring, HarmonicBalance, HarmonicForcing, Harmonics, NewtonSettings};
+/// use stickslip::prelude::*;
+///
+/// let m = Matrices::diagonal(&[1.0], &[0.05], &[1.0])?;
+/// let sys: MechanicalSystem<Arctangent, Zero> = MechanicalSystem::new(m, vec![], Zero)?;
+/// let forcing = HarmonicForcing::new().cosine(1, vec![0.18])?;
+/// let mut hb = HarmonicBalance::new(sys, forcing, Harmonics::up_to(3)?, 16)?
+///     .with_nonlinearity(vec![(0, 1.0)], Box::new(CubicSpring::new(0.1)?))?;
+/// let x0 = hb.linear_guess(1.0)?;
+/// let fail = hb.solve(&x0, 1.0, &NewtonSettings::default().max_iterations(2)).unwrap_err();
+/// assert!(matches!(fail.error, Error::NoConvergence { iterations: 2, .. }));
+/// assert_eq!((fail.iterations, fail.history.len()), (2, 3));
+/// // restart from the last iterate
+/// let sol = hb.solve(&fail.x, fail.omega, &NewtonSettings::default())?;
+/// assert!(sol.residual < 1e-10);
+/// # Ok::<(), stickslip::Error>(())
+/// ```
+#[derive(Debug, Clone, PartialEq)]
+pub struct HbFailure {
+    /// What went wrong ([`Error::NoConvergence`], [`Error::SingularJacobian`],
+    /// the residual's own error).
+    pub error: Error,
+    /// The last iterate `X` (the initial guess if the first residual failed).
+    pub x: Vec<f64>,
+    /// The frequency `Ω` of the solve.
+    pub omega: f64,
+    /// Newton iterations taken.
+    pub iterations: usize,
+    /// `‖R(X)‖_∞` at [`Self::x`] (`∞` if it could not be evaluated).
+    pub residual: f64,
+    /// `‖R‖_∞` at every iterate.
+    pub history: Vec<f64>,
+}
+
+impl std::fmt::Display for HbFailure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{} (Ω = {}, last residual {:e} after {} iterations)",
+            self.error, self.omega, self.residual, self.iterations
+        )
+    }
+}
+
+impl std::error::Error for HbFailure {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        Some(&self.error)
+    }
+}
+
+impl From<HbFailure> for Error {
+    fn from(f: HbFailure) -> Self {
+        f.error
+    }
+}
+
 /// The harmonic-balance problem of a [`MechanicalSystem`] with harmonic
 /// forcing (see the [module docs](self) for the equations and the layout).
 ///
@@ -1320,15 +1380,17 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
     /// backtracking line search on `‖R‖₂` (steps halved up to 20 times until
     /// the residual decreases).
     ///
-    /// Errors: [`Error::NoConvergence`] (iterations, last residual norm) when the
-    /// budget is used up or no step decreases the residual;
-    /// [`Error::SingularJacobian`]; the residual's own errors.
+    /// Errors ([`HbFailure`], with the last iterate `X`, its residual norm, the
+    /// iterations and the residual history; `?` turns it into its
+    /// [`HbFailure::error`]): [`Error::NoConvergence`] when the budget is used
+    /// up or no step decreases the residual; [`Error::SingularJacobian`]; the
+    /// residual's own errors (bad lengths, `Ω ≤ 0`, a non-finite force).
     pub fn solve(
         &mut self,
         x0: &[f64],
         omega: f64,
         settings: &NewtonSettings,
-    ) -> Result<HbSolution> {
+    ) -> std::result::Result<HbSolution, HbFailure> {
         let nu = self.unknowns();
         let mut x = x0.to_vec();
         let mut r = vec![0.0; nu];
@@ -1336,11 +1398,26 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
         let mut r_trial = vec![0.0; nu];
         let mut fx = DMatrix::zeros(nu, nu);
         let mut fp = vec![0.0; nu];
-        self.residual(&x, omega, &mut r)?;
+        let mut history = Vec::new();
+        let fail = |error: Error, x: Vec<f64>, iterations: usize, history: Vec<f64>| {
+            let residual = history.last().copied().unwrap_or(f64::INFINITY);
+            HbFailure {
+                error,
+                x,
+                omega,
+                iterations,
+                residual,
+                history,
+            }
+        };
+        if let Err(e) = self.residual(&x, omega, &mut r) {
+            return Err(fail(e, x, 0, history));
+        }
         let norm2 = |v: &[f64]| v.iter().map(|a| a * a).sum::<f64>().sqrt();
         let norm_inf = |v: &[f64]| v.iter().fold(0.0_f64, |m, a| m.max(a.abs()));
         for it in 0..=settings.max_iterations {
             let res = norm_inf(&r);
+            history.push(res);
             if res <= settings.tolerance {
                 return Ok(HbSolution {
                     x,
@@ -1352,12 +1429,17 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
             if it == settings.max_iterations {
                 break;
             }
-            self.jacobian(&x, omega, &mut fx, &mut fp)?;
+            if let Err(e) = self.jacobian(&x, omega, &mut fx, &mut fp) {
+                return Err(fail(e, x, it, history));
+            }
             let rhs = nalgebra::DVector::from_iterator(nu, r.iter().map(|v| -v));
-            let dx = fx.clone().lu().solve(&rhs).ok_or(Error::SingularJacobian {
-                what: "harmonic-balance Jacobian",
-                parameter: omega,
-            })?;
+            let Some(dx) = fx.clone().lu().solve(&rhs) else {
+                let e = Error::SingularJacobian {
+                    what: "harmonic-balance Jacobian",
+                    parameter: omega,
+                };
+                return Err(fail(e, x, it, history));
+            };
             let r0 = norm2(&r);
             let mut alpha = 1.0;
             let mut accepted = false;
@@ -1374,20 +1456,22 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
                 alpha *= 0.5;
             }
             if !accepted {
-                return Err(Error::NoConvergence {
+                let e = Error::NoConvergence {
                     what: "harmonic-balance Newton (line search found no decrease)",
                     iterations: it + 1,
                     residual: res,
-                });
+                };
+                return Err(fail(e, x, it + 1, history));
             }
             std::mem::swap(&mut x, &mut trial);
             std::mem::swap(&mut r, &mut r_trial);
         }
-        Err(Error::NoConvergence {
+        let e = Error::NoConvergence {
             what: "harmonic-balance Newton",
             iterations: settings.max_iterations,
             residual: norm_inf(&r),
-        })
+        };
+        Err(fail(e, x, settings.max_iterations, history))
     }
 
     /// Traces the frequency response from `x0` at `omega0` with
