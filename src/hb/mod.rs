@@ -376,6 +376,8 @@ enum Source {
     },
     /// Jenkins contact: spring `k_t`, Coulomb slider of limit force `f_s`.
     Jenkins { k_t: f64, f_s: f64 },
+    /// Set-valued Coulomb contact by DLFT, limit force `f_s = N f`.
+    Dlft { f_s: f64 },
     /// A user force.
     User(Box<dyn LocalNonlinearity>),
 }
@@ -529,6 +531,10 @@ pub struct HarmonicBalance<L, E> {
     load_scale: f64,
     /// Evaluate `∂λ/∂(load scale)` instead of `λ` in [`Self::nonlinear`].
     load_derivative: bool,
+    /// DLFT penalty `ε` and the work matrices `∂Ũ/∂X`, `(∂F/∂Ũ)(∂Ũ/∂X)` (`m × n m`).
+    dlft_penalty: f64,
+    dlft_g: DMatrix<f64>,
+    dlft_jg: DMatrix<f64>,
 }
 
 /// One-sector reduction of a tuned cyclic structure under a running wave.
@@ -644,10 +650,25 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
                     reason: "the AFT solves one periodic internal state per contact",
                 });
             } else if law.needs_holding() {
-                return Err(Error::Unsupported {
-                    what: "harmonic balance of a set-valued or switch law without tangential stiffness",
-                    reason: "needs the DLFT scheme, not yet implemented: use Arctangent or a Jenkins contact",
-                });
+                let f_s = law.static_coefficient();
+                let coulomb = [1e-9, 1e-3, 1.0, 1e3, 1e9]
+                    .iter()
+                    .all(|&v| (law.slip_coefficient(v, 1.0).0 - f_s).abs() <= 1e-12 * f_s);
+                if !coulomb {
+                    return Err(Error::Unsupported {
+                        what: "harmonic balance (DLFT) of a set-valued law with a Stribeck drop",
+                        reason: "the DLFT contact is a Coulomb law (f_s = f_d): use Arctangent on the Stribeck curve",
+                    });
+                }
+                if c.surface_velocity() != 0.0 {
+                    return Err(Error::Unsupported {
+                        what: "harmonic balance (DLFT) of a contact on a moving belt",
+                        reason: "the DLFT displacement u + v t is not periodic: use Arctangent",
+                    });
+                }
+                Source::Dlft {
+                    f_s: c.normal_load() * f_s,
+                }
             } else {
                 Source::Friction {
                     contact: j,
@@ -667,6 +688,41 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
                 reason: "H = 0 (statics) cannot represent a friction contact: use H >= 1",
             });
         }
+        let dlft: Vec<&Element> = elements
+            .iter()
+            .filter(|e| matches!(e.source, Source::Dlft { .. }))
+            .collect();
+        for (i, a) in dlft.iter().enumerate() {
+            for b in &dlft[..i] {
+                let dot: f64 = a
+                    .direction
+                    .iter()
+                    .map(|&(d, w)| {
+                        w * b
+                            .direction
+                            .iter()
+                            .filter(|(d2, _)| *d2 == d)
+                            .map(|(_, w2)| w2)
+                            .sum::<f64>()
+                    })
+                    .sum();
+                if dot != 0.0 {
+                    return Err(Error::Unsupported {
+                        what: "harmonic balance (DLFT) of set-valued contacts with coupled directions",
+                        reason: "the DLFT contacts' directions must be orthogonal (each predicts its force from the linear residual alone)",
+                    });
+                }
+            }
+        }
+        let has_dlft = !dlft.is_empty();
+        let dlft_penalty = (0..n)
+            .map(|i| system.stiffness()[(i, i)])
+            .fold(0.0_f64, f64::max);
+        let dlft_penalty = if dlft_penalty > 0.0 && dlft_penalty.is_finite() {
+            dlft_penalty
+        } else {
+            1.0
+        };
         let n_elements = elements.len();
         let mut aft = Aft::new(layout.clone(), h_max, time_samples);
         if elements
@@ -702,6 +758,17 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
             forcing_scale: 1.0,
             load_scale: 1.0,
             load_derivative: false,
+            dlft_penalty,
+            dlft_g: if has_dlft {
+                DMatrix::zeros(m, n * m)
+            } else {
+                DMatrix::zeros(0, 0)
+            },
+            dlft_jg: if has_dlft {
+                DMatrix::zeros(m, n * m)
+            } else {
+                DMatrix::zeros(0, 0)
+            },
             layout,
         })
     }
@@ -759,6 +826,24 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
             stability: on,
             ..self
         }
+    }
+
+    /// The DLFT penalty `ε` of the set-valued contacts (force per displacement;
+    /// default: the largest diagonal entry of `K`). It changes the Newton
+    /// path, not the converged solution (see the [module docs](self)).
+    pub fn with_dlft_penalty(self, epsilon: f64) -> Result<Self> {
+        positive("dlft penalty", epsilon)?;
+        Ok(Self {
+            dlft_penalty: epsilon,
+            ..self
+        })
+    }
+
+    /// Whether a contact is solved by DLFT (a set-valued law without `k_t`).
+    fn has_dlft(&self) -> bool {
+        self.elements
+            .iter()
+            .any(|e| matches!(e.source, Source::Dlft { .. }))
     }
 
     /// Locate the peak of the amplitude of harmonic `h ≥ 1` of dof `dof` along a
@@ -960,6 +1045,10 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
                     aft.jenkins_load_sensitivity(*f_s);
                 }
             }
+            Source::Dlft { f_s } => {
+                // the correction march is a Jenkins element of stiffness ε on Ũ
+                aft.jenkins(self.dlft_penalty, f_s * self.load_scale)?;
+            }
             Source::User(el) => {
                 for j in 0..aft.n_t {
                     let (f, a, b) = el.force(aft.u[j], aft.ud[j]);
@@ -997,76 +1086,177 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
     ) -> Result<()> {
         let n = self.n;
         let m = self.layout.len();
-        for ei in 0..self.active.len() {
-            let e = self.active[ei];
-            if self.load_derivative && matches!(self.elements[e].source, Source::User(_)) {
-                continue;
-            }
-            self.project(e, x);
-            self.aft.synthesize(&self.coef, omega);
-            self.element_series(e, omega)?;
-            let want_g = jac.is_some();
-            self.aft.project_force(
-                &mut self.local_f,
-                if want_g {
-                    Some(&mut self.local_g)
-                } else {
-                    None
-                },
-            );
-            let dynamic = matches!(self.elements[e].source, Source::Dynamic { .. });
-            if dynamic && fv.is_some() {
-                return Err(Error::Unsupported {
-                    what: "Hill stability with a dynamic friction law",
-                    reason: "the internal state adds exponents the second-order Hill problem does not hold",
-                });
-            }
-            if dynamic && jac.is_some() {
-                self.aft.dynamic_jacobian(&mut self.local_j);
-            } else if jac.is_some() || fv.is_some() {
-                self.aft.jacobian(
-                    omega,
-                    &mut self.local_j,
-                    if fv.is_some() {
-                        Some(&mut self.local_jv)
+        // DLFT contacts last: they predict their force from the rest of the residual
+        for pass in 0..2 {
+            for ei in 0..self.active.len() {
+                let e = self.active[ei];
+                let is_dlft = matches!(self.elements[e].source, Source::Dlft { .. });
+                if is_dlft != (pass == 1) {
+                    continue;
+                }
+                if self.load_derivative && matches!(self.elements[e].source, Source::User(_)) {
+                    continue;
+                }
+                if is_dlft {
+                    self.dlft_element(
+                        e,
+                        x,
+                        omega,
+                        r,
+                        jac.as_mut().map(|(a, b)| (&mut **a, &mut **b)),
+                        fv.is_some(),
+                    )?;
+                    continue;
+                }
+                self.project(e, x);
+                self.aft.synthesize(&self.coef, omega);
+                self.element_series(e, omega)?;
+                let want_g = jac.is_some();
+                self.aft.project_force(
+                    &mut self.local_f,
+                    if want_g {
+                        Some(&mut self.local_g)
                     } else {
                         None
                     },
                 );
-                if let Source::Jenkins { k_t, .. } = self.elements[e].source {
-                    self.aft.jenkins_memory(k_t, &mut self.local_j);
+                let dynamic = matches!(self.elements[e].source, Source::Dynamic { .. });
+                if dynamic && fv.is_some() {
+                    return Err(Error::Unsupported {
+                    what: "Hill stability with a dynamic friction law",
+                    reason: "the internal state adds exponents the second-order Hill problem does not hold",
+                });
+                }
+                if dynamic && jac.is_some() {
+                    self.aft.dynamic_jacobian(&mut self.local_j);
+                } else if jac.is_some() || fv.is_some() {
+                    self.aft.jacobian(
+                        omega,
+                        &mut self.local_j,
+                        if fv.is_some() {
+                            Some(&mut self.local_jv)
+                        } else {
+                            None
+                        },
+                    );
+                    if let Source::Jenkins { k_t, .. } = self.elements[e].source {
+                        self.aft.jenkins_memory(k_t, &mut self.local_j);
+                    }
+                }
+                let dir = &self.elements[e].direction;
+                for a in 0..m {
+                    for &(d, w) in dir {
+                        r[a * n + d] += w * self.local_f[a];
+                    }
+                }
+                if let Some((fx, fp)) = jac.as_mut() {
+                    for a in 0..m {
+                        for &(d, w) in dir {
+                            fp[a * n + d] += w * self.local_g[a];
+                            for b in 0..m {
+                                let v = self.local_j[(a, b)];
+                                for &(d2, w2) in dir {
+                                    fx[(a * n + d, b * n + d2)] += w * w2 * v;
+                                }
+                            }
+                        }
+                    }
+                }
+                if let Some(fvm) = fv.as_mut() {
+                    for a in 0..m {
+                        for &(d, w) in dir {
+                            for b in 0..m {
+                                let v = self.local_jv[(a, b)];
+                                for &(d2, w2) in dir {
+                                    fvm[(a * n + d, b * n + d2)] += w * w2 * v;
+                                }
+                            }
+                        }
+                    }
                 }
             }
-            let dir = &self.elements[e].direction;
-            for a in 0..m {
+        }
+        Ok(())
+    }
+
+    /// One DLFT contact (Nacivet et al. 2003): the prediction
+    /// `Λ̂ = −c wᵀR_o + ε U` from the rest of the residual `R_o` (in `r`), the
+    /// stick/slip correction march on `Ũ = Λ̂/ε`, the force back into `r` and
+    /// its Jacobian `(∂F/∂Ũ)(∂Ũ/∂X)` into `jac`.
+    fn dlft_element(
+        &mut self,
+        e: usize,
+        x: &[f64],
+        omega: f64,
+        r: &mut [f64],
+        jac: Option<(&mut DMatrix<f64>, &mut [f64])>,
+        hill: bool,
+    ) -> Result<()> {
+        if hill {
+            return Err(Error::Unsupported {
+                what: "Hill stability with a DLFT (set-valued) contact",
+                reason:
+                    "the DLFT force depends on the inertia of the residual, not on the motion alone",
+            });
+        }
+        if self.load_derivative {
+            return Err(Error::Unsupported {
+                what: "normal-load continuation with a DLFT (set-valued) contact",
+                reason: "the load sensitivity of the DLFT force is not implemented",
+            });
+        }
+        let n = self.n;
+        let m = self.layout.len();
+        let eps = self.dlft_penalty;
+        let dir = &self.elements[e].direction;
+        let ww: f64 = dir.iter().map(|(_, w)| w * w).sum();
+        let c = 1.0 / (ww * eps);
+        for (a, out) in self.coef.iter_mut().enumerate() {
+            *out = dir
+                .iter()
+                .map(|&(d, w)| w * (x[a * n + d] - c * r[a * n + d]))
+                .sum();
+        }
+        self.aft.synthesize(&self.coef, omega);
+        self.element_series(e, omega)?;
+        self.aft.project_force(&mut self.local_f, None);
+        let dir = &self.elements[e].direction;
+        if let Some((fx, fp)) = jac {
+            self.aft.jacobian(omega, &mut self.local_j, None);
+            self.aft.jenkins_memory(eps, &mut self.local_j);
+            // ∂Ũ_b/∂X = Σ_d w_d (δ_{b n + d} − c ∂R_o[b n + d]/∂X), ∂Ũ_b/∂Ω likewise
+            let mut gp = std::mem::take(&mut self.local_g);
+            for b in 0..m {
+                let mut p = 0.0;
+                for col in 0..n * m {
+                    self.dlft_g[(b, col)] = 0.0;
+                }
                 for &(d, w) in dir {
-                    r[a * n + d] += w * self.local_f[a];
+                    let row = b * n + d;
+                    for col in 0..n * m {
+                        self.dlft_g[(b, col)] -= w * c * fx[(row, col)];
+                    }
+                    self.dlft_g[(b, row)] += w;
+                    p -= w * c * fp[row];
                 }
+                gp[b] = p;
             }
-            if let Some((fx, fp)) = jac.as_mut() {
-                for a in 0..m {
-                    for &(d, w) in dir {
-                        fp[a * n + d] += w * self.local_g[a];
-                        for b in 0..m {
-                            let v = self.local_j[(a, b)];
-                            for &(d2, w2) in dir {
-                                fx[(a * n + d, b * n + d2)] += w * w2 * v;
-                            }
-                        }
+            self.dlft_jg.gemm(1.0, &self.local_j, &self.dlft_g, 0.0);
+            for a in 0..m {
+                let jp: f64 = (0..m).map(|b| self.local_j[(a, b)] * gp[b]).sum();
+                for &(d, w) in dir {
+                    let row = a * n + d;
+                    fp[row] += w * jp;
+                    for col in 0..n * m {
+                        fx[(row, col)] += w * self.dlft_jg[(a, col)];
                     }
                 }
             }
-            if let Some(fvm) = fv.as_mut() {
-                for a in 0..m {
-                    for &(d, w) in dir {
-                        for b in 0..m {
-                            let v = self.local_jv[(a, b)];
-                            for &(d2, w2) in dir {
-                                fvm[(a * n + d, b * n + d2)] += w * w2 * v;
-                            }
-                        }
-                    }
-                }
+            self.local_g = gp;
+        }
+        for a in 0..m {
+            for &(d, w) in dir {
+                r[a * n + d] += w * self.local_f[a];
             }
         }
         Ok(())
@@ -1096,6 +1286,17 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
         let mut r = vec![0.0; self.unknowns()];
         self.check(x, omega, r.len(), "nonlinear forces")?;
         let Some(mut cy) = self.cyclic.take() else {
+            if self.has_dlft() {
+                // DLFT predicts from the linear residual: add it, then take it off
+                let mut lin = vec![0.0; r.len()];
+                self.linear_residual(x, omega, &mut lin);
+                r.copy_from_slice(&lin);
+                self.nonlinear(x, omega, &mut r, None, None)?;
+                for (v, l) in r.iter_mut().zip(&lin) {
+                    *v -= l;
+                }
+                return Ok(r);
+            }
             self.nonlinear(x, omega, &mut r, None, None)?;
             return Ok(r);
         };
@@ -1132,6 +1333,12 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
                 name: "sector_dofs",
                 value: sector_dofs as f64,
                 reason: "the dofs per sector must divide the system's dofs",
+            });
+        }
+        if self.has_dlft() {
+            return Err(Error::Unsupported {
+                what: "the cyclic-symmetry reduction with a DLFT (set-valued) contact",
+                reason: "not implemented: use a Jenkins contact or Arctangent",
             });
         }
         let sectors = self.n / sector_dofs;
@@ -1342,6 +1549,8 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
             out
         } else {
             self.linear_jacobian(x, omega, fx, fp);
+            // DLFT contacts predict their force from the residual of the rest
+            self.linear_residual(x, omega, &mut r);
             self.nonlinear(x, omega, &mut r, Some((fx, fp)), None)
         };
         self.scratch_r = r;
@@ -1556,6 +1765,12 @@ impl<L: FrictionLaw, E: Excitation> ContinuationProblem for ParameterProblem<'_,
         match self.parameter {
             Parameter::Frequency => self.hb.jacobian(x, omega, fx, fp),
             Parameter::ForcingScale { .. } => {
+                if self.hb.has_dlft() {
+                    return Err(Error::Unsupported {
+                        what: "forcing-scale continuation with a DLFT (set-valued) contact",
+                        reason: "the forcing sensitivity of the DLFT force is not implemented",
+                    });
+                }
                 let mut fo = std::mem::take(&mut self.fp_omega);
                 fo.resize(fp.len(), 0.0);
                 let out = self.hb.jacobian(x, omega, fx, &mut fo);
@@ -1685,7 +1900,7 @@ impl<L: FrictionLaw, E: Excitation> ContinuationProblem for HarmonicBalance<L, E
             .elements
             .iter()
             .any(|e| matches!(e.source, Source::Dynamic { .. }));
-        if self.stability && self.cyclic.is_none() && !dynamic {
+        if self.stability && self.cyclic.is_none() && !dynamic && !self.has_dlft() {
             Ok(Some(self.is_stable(x, p)?))
         } else {
             Ok(None)
