@@ -65,9 +65,17 @@
 //! with the periodic internal state integrated exactly on each sample interval
 //! (velocity frozen at the midpoint: second order in `N_t`); and the
 //! user [`LocalNonlinearity`] forces `f(u, u̇)` such as [`CubicSpring`].
-//! The set-valued law without `k_t` (DLFT) is not yet supported:
-//! [`HarmonicBalance::new`] returns [`Error::Unsupported`]; Hill stability is
-//! not available with a dynamic law (its state adds exponents).
+//! An exact set-valued Coulomb contact without `k_t` is solved by DLFT
+//! (dynamic Lagrangian frequency–time, Nacivet et al., *J. Sound Vib.* 265,
+//! 2003): with `R_o` the residual of everything else, the force is predicted
+//! per harmonic as `Λ̂ = −wᵀR_o/(wᵀw) + ε wᵀX` and corrected sample by sample
+//! (`λ_pre,j = Λ̂_j − λ_cor,j−1`; stick if `|λ_pre,j| < N f`, else slip at
+//! `±N f` and `λ_cor` absorbs the excess), the march of a Jenkins element of
+//! stiffness `ε` on `Λ̂/ε`, with its exact Jacobian; penalty `ε` by
+//! [`HarmonicBalance::with_dlft_penalty`]. At finite `H` the solution moves
+//! with `ε` by less than the truncation error (`docs/frequency-domain.md`).
+//! Hill stability is not available with a dynamic law (its state adds
+//! exponents) or a DLFT contact.
 //!
 //! # Example: the Duffing oscillator
 //!
@@ -559,8 +567,10 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
     /// Errors: `time_samples < 2(2H + 1)` (aliasing) or above
     /// [`MAX_TIME_SAMPLES`]; a forcing vector of the wrong length or on a
     /// harmonic not in the set; a contact HB cannot represent yet (set-valued
-    /// law without `k_t`, dynamic law, Jenkins slider with a Stribeck drop):
-    /// [`Error::Unsupported`]; `H = 0` with contacts.
+    /// law with a Stribeck drop or on a moving belt, set-valued contacts of
+    /// non-orthogonal directions, a dynamic law not affine in its state, a
+    /// Jenkins slider with a Stribeck drop): [`Error::Unsupported`]; `H = 0`
+    /// with contacts.
     pub fn new(
         system: MechanicalSystem<L, E>,
         forcing: HarmonicForcing,
@@ -1226,7 +1236,7 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
             self.aft.jenkins_memory(eps, &mut self.local_j);
             // ∂Ũ_b/∂X = Σ_d w_d (δ_{b n + d} − c ∂R_o[b n + d]/∂X), ∂Ũ_b/∂Ω likewise
             let mut gp = std::mem::take(&mut self.local_g);
-            for b in 0..m {
+            for (b, gp_b) in gp.iter_mut().enumerate().take(m) {
                 let mut p = 0.0;
                 for col in 0..n * m {
                     self.dlft_g[(b, col)] = 0.0;
@@ -1239,7 +1249,7 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
                     self.dlft_g[(b, row)] += w;
                     p -= w * c * fp[row];
                 }
-                gp[b] = p;
+                *gp_b = p;
             }
             self.dlft_jg.gemm(1.0, &self.local_j, &self.dlft_g, 0.0);
             for a in 0..m {
@@ -1594,6 +1604,9 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
     /// [`HbFailure::error`]): [`Error::NoConvergence`] when the budget is used
     /// up or no step decreases the residual; [`Error::SingularJacobian`]; the
     /// residual's own errors (bad lengths, `Ω ≤ 0`, a non-finite force).
+    // the failure carries the last iterate by design (issue 11, item 4); it is
+    // built once per failed solve, never in a loop
+    #[allow(clippy::result_large_err)]
     pub fn solve(
         &mut self,
         x0: &[f64],
