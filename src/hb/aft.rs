@@ -190,6 +190,20 @@ impl Aft {
         }
     }
 
+    /// Forward FFT of the two real series packed in `buf` (`x + i y`), their
+    /// spectra into `cf, sf` and `cg, sg` (force and `Ω` derivative), or into
+    /// `ca, sa` and `cb, sb` (sensitivities) if `sensitivities`.
+    fn spectra(&mut self, sensitivities: bool) {
+        self.fwd
+            .process_with_scratch(&mut self.buf, &mut self.scratch);
+        let (cx, sx, cy, sy) = if sensitivities {
+            (&mut self.ca, &mut self.sa, &mut self.cb, &mut self.sb)
+        } else {
+            (&mut self.cf, &mut self.sf, &mut self.cg, &mut self.sg)
+        };
+        unpack(&self.buf, cx, sx, cy, sy);
+    }
+
     /// Allocates the work space of dynamic (one-state) friction laws.
     pub(crate) fn enable_dynamic(&mut self) {
         let (n, m) = (self.n_t, self.layout.len());
@@ -358,15 +372,7 @@ impl Aft {
                 let y = if b2 != b { self.dlam[j * w + b2] } else { 0.0 };
                 self.buf[j] = Complex::new(self.dlam[j * w + b], y);
             }
-            self.fwd
-                .process_with_scratch(&mut self.buf, &mut self.scratch);
-            unpack(
-                &self.buf,
-                &mut self.cf,
-                &mut self.sf,
-                &mut self.cg,
-                &mut self.sg,
-            );
+            self.spectra(false);
             for (i, &row) in self.layout.iter().enumerate() {
                 jac[(i, b)] = product(&self.cf, &self.sf, row, Coefficient::Mean);
                 if b2 != b {
@@ -416,15 +422,7 @@ impl Aft {
         for (z, (f, g)) in self.buf.iter_mut().zip(self.f.iter().zip(&self.g)) {
             *z = Complex::new(*f, *g);
         }
-        self.fwd
-            .process_with_scratch(&mut self.buf, &mut self.scratch);
-        unpack(
-            &self.buf,
-            &mut self.cf,
-            &mut self.sf,
-            &mut self.cg,
-            &mut self.sg,
-        );
+        self.spectra(false);
         for (o, c) in out.iter_mut().zip(&self.layout) {
             *o = product(&self.cf, &self.sf, *c, Coefficient::Mean);
         }
@@ -448,15 +446,7 @@ impl Aft {
         for (z, (a, b)) in self.buf.iter_mut().zip(self.a.iter().zip(&self.b)) {
             *z = Complex::new(*a, *b);
         }
-        self.fwd
-            .process_with_scratch(&mut self.buf, &mut self.scratch);
-        unpack(
-            &self.buf,
-            &mut self.ca,
-            &mut self.sa,
-            &mut self.cb,
-            &mut self.sb,
-        );
+        self.spectra(true);
         for (i, &row) in self.layout.iter().enumerate() {
             for (k, &col) in self.layout.iter().enumerate() {
                 // ∂u̇/∂U_B: cos kτ → −kΩ sin kτ, sin kτ → kΩ cos kτ

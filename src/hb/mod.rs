@@ -127,6 +127,15 @@ fn dense_check(rows: usize, what: &'static str) -> Result<()> {
     }
     Ok(())
 }
+/// Whether the slip coefficient of `law` is its static one at every speed
+/// (a Coulomb slider, `f_s = f_d`), probed over eighteen decades.
+fn is_coulomb<L: FrictionLaw + ?Sized>(law: &L) -> bool {
+    let f_s = law.static_coefficient();
+    [1e-9, 1e-3, 1.0, 1e3, 1e9]
+        .iter()
+        .all(|&v| (law.slip_coefficient(v, 1.0).0 - f_s).abs() <= 1e-12 * f_s)
+}
+
 /// Largest number of time samples of the AFT accepted.
 pub const MAX_TIME_SAMPLES: usize = 1 << 22;
 /// Largest `N_t · (m + 1)` (sensitivity table) accepted with a dynamic friction law.
@@ -622,9 +631,7 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
             let law = c.law();
             let source = if let Some(k_t) = c.tangential_stiffness() {
                 let f_s = law.static_coefficient();
-                let coulomb = [1e-9, 1e-3, 1.0, 1e3, 1e9]
-                    .iter()
-                    .all(|&v| (law.slip_coefficient(v, 1.0).0 - f_s).abs() <= 1e-12 * f_s);
+                let coulomb = is_coulomb(law);
                 if !coulomb {
                     return Err(Error::Unsupported {
                         what: "harmonic balance of a Jenkins contact with a Stribeck slider",
@@ -661,9 +668,7 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
                 });
             } else if law.needs_holding() {
                 let f_s = law.static_coefficient();
-                let coulomb = [1e-9, 1e-3, 1.0, 1e3, 1e9]
-                    .iter()
-                    .all(|&v| (law.slip_coefficient(v, 1.0).0 - f_s).abs() <= 1e-12 * f_s);
+                let coulomb = is_coulomb(law);
                 if !coulomb {
                     return Err(Error::Unsupported {
                         what: "harmonic balance (DLFT) of a set-valued law with a Stribeck drop",
