@@ -65,9 +65,17 @@
 //! with the periodic internal state integrated exactly on each sample interval
 //! (velocity frozen at the midpoint: second order in `N_t`); and the
 //! user [`LocalNonlinearity`] forces `f(u, u̇)` such as [`CubicSpring`].
-//! The set-valued law without `k_t` (DLFT) is not yet supported:
-//! [`HarmonicBalance::new`] returns [`Error::Unsupported`]; Hill stability is
-//! not available with a dynamic law (its state adds exponents).
+//! An exact set-valued Coulomb contact without `k_t` is solved by DLFT
+//! (dynamic Lagrangian frequency–time, Nacivet et al., *J. Sound Vib.* 265,
+//! 2003): with `R_o` the residual of everything else, the force is predicted
+//! per harmonic as `Λ̂ = −wᵀR_o/(wᵀw) + ε wᵀX` and corrected sample by sample
+//! (`λ_pre,j = Λ̂_j − λ_cor,j−1`; stick if `|λ_pre,j| < N f`, else slip at
+//! `±N f` and `λ_cor` absorbs the excess), the march of a Jenkins element of
+//! stiffness `ε` on `Λ̂/ε`, with its exact Jacobian; penalty `ε` by
+//! [`HarmonicBalance::with_dlft_penalty`]. At finite `H` the solution moves
+//! with `ε` by less than the truncation error (`docs/frequency-domain.md`).
+//! Hill stability is not available with a dynamic law (its state adds
+//! exponents) or a DLFT contact.
 //!
 //! # Example: the Duffing oscillator
 //!
@@ -119,6 +127,15 @@ fn dense_check(rows: usize, what: &'static str) -> Result<()> {
     }
     Ok(())
 }
+/// Whether the slip coefficient of `law` is its static one at every speed
+/// (a Coulomb slider, `f_s = f_d`), probed over eighteen decades.
+fn is_coulomb<L: FrictionLaw + ?Sized>(law: &L) -> bool {
+    let f_s = law.static_coefficient();
+    [1e-9, 1e-3, 1.0, 1e3, 1e9]
+        .iter()
+        .all(|&v| (law.slip_coefficient(v, 1.0).0 - f_s).abs() <= 1e-12 * f_s)
+}
+
 /// Largest number of time samples of the AFT accepted.
 pub const MAX_TIME_SAMPLES: usize = 1 << 22;
 /// Largest `N_t · (m + 1)` (sensitivity table) accepted with a dynamic friction law.
@@ -376,6 +393,8 @@ enum Source {
     },
     /// Jenkins contact: spring `k_t`, Coulomb slider of limit force `f_s`.
     Jenkins { k_t: f64, f_s: f64 },
+    /// Set-valued Coulomb contact by DLFT, limit force `f_s = N f`.
+    Dlft { f_s: f64 },
     /// A user force.
     User(Box<dyn LocalNonlinearity>),
 }
@@ -437,6 +456,66 @@ pub struct HbSolution {
     pub residual: f64,
 }
 
+/// A [`HarmonicBalance::solve`] that did not converge: the error and the
+/// last iterate, to restart from, inspect or pass to another method.
+///
+/// ```
+/// use stickslip::hb::{CubicSpring, HarmonicBalance, HarmonicForcing, Harmonics, NewtonSettings};
+/// use stickslip::prelude::*;
+///
+/// let m = Matrices::diagonal(&[1.0], &[0.05], &[1.0])?;
+/// let sys: MechanicalSystem<Arctangent, Zero> = MechanicalSystem::new(m, vec![], Zero)?;
+/// let forcing = HarmonicForcing::new().cosine(1, vec![0.18])?;
+/// let mut hb = HarmonicBalance::new(sys, forcing, Harmonics::up_to(3)?, 16)?
+///     .with_nonlinearity(vec![(0, 1.0)], Box::new(CubicSpring::new(0.1)?))?;
+/// let x0 = hb.linear_guess(1.0)?;
+/// let fail = hb.solve(&x0, 1.0, &NewtonSettings::default().max_iterations(2)).unwrap_err();
+/// assert!(matches!(fail.error, Error::NoConvergence { iterations: 2, .. }));
+/// assert_eq!((fail.iterations, fail.history.len()), (2, 3));
+/// // restart from the last iterate
+/// let sol = hb.solve(&fail.x, fail.omega, &NewtonSettings::default())?;
+/// assert!(sol.residual < 1e-10);
+/// # Ok::<(), stickslip::Error>(())
+/// ```
+#[derive(Debug, Clone, PartialEq)]
+pub struct HbFailure {
+    /// What went wrong ([`Error::NoConvergence`], [`Error::SingularJacobian`],
+    /// the residual's own error).
+    pub error: Error,
+    /// The last iterate `X` (the initial guess if the first residual failed).
+    pub x: Vec<f64>,
+    /// The frequency `Ω` of the solve.
+    pub omega: f64,
+    /// Newton iterations taken.
+    pub iterations: usize,
+    /// `‖R(X)‖_∞` at [`Self::x`] (`∞` if it could not be evaluated).
+    pub residual: f64,
+    /// `‖R‖_∞` at every iterate.
+    pub history: Vec<f64>,
+}
+
+impl std::fmt::Display for HbFailure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{} (Ω = {}, last residual {:e} after {} iterations)",
+            self.error, self.omega, self.residual, self.iterations
+        )
+    }
+}
+
+impl std::error::Error for HbFailure {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        Some(&self.error)
+    }
+}
+
+impl From<HbFailure> for Error {
+    fn from(f: HbFailure) -> Self {
+        f.error
+    }
+}
+
 /// The harmonic-balance problem of a [`MechanicalSystem`] with harmonic
 /// forcing (see the [module docs](self) for the equations and the layout).
 ///
@@ -469,6 +548,10 @@ pub struct HarmonicBalance<L, E> {
     load_scale: f64,
     /// Evaluate `∂λ/∂(load scale)` instead of `λ` in [`Self::nonlinear`].
     load_derivative: bool,
+    /// DLFT penalty `ε` and the work matrices `∂Ũ/∂X`, `(∂F/∂Ũ)(∂Ũ/∂X)` (`m × n m`).
+    dlft_penalty: f64,
+    dlft_g: DMatrix<f64>,
+    dlft_jg: DMatrix<f64>,
 }
 
 /// One-sector reduction of a tuned cyclic structure under a running wave.
@@ -493,8 +576,10 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
     /// Errors: `time_samples < 2(2H + 1)` (aliasing) or above
     /// [`MAX_TIME_SAMPLES`]; a forcing vector of the wrong length or on a
     /// harmonic not in the set; a contact HB cannot represent yet (set-valued
-    /// law without `k_t`, dynamic law, Jenkins slider with a Stribeck drop):
-    /// [`Error::Unsupported`]; `H = 0` with contacts.
+    /// law with a Stribeck drop or on a moving belt, set-valued contacts of
+    /// non-orthogonal directions, a dynamic law not affine in its state, a
+    /// Jenkins slider with a Stribeck drop): [`Error::Unsupported`]; `H = 0`
+    /// with contacts.
     pub fn new(
         system: MechanicalSystem<L, E>,
         forcing: HarmonicForcing,
@@ -546,9 +631,7 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
             let law = c.law();
             let source = if let Some(k_t) = c.tangential_stiffness() {
                 let f_s = law.static_coefficient();
-                let coulomb = [1e-9, 1e-3, 1.0, 1e3, 1e9]
-                    .iter()
-                    .all(|&v| (law.slip_coefficient(v, 1.0).0 - f_s).abs() <= 1e-12 * f_s);
+                let coulomb = is_coulomb(law);
                 if !coulomb {
                     return Err(Error::Unsupported {
                         what: "harmonic balance of a Jenkins contact with a Stribeck slider",
@@ -584,10 +667,23 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
                     reason: "the AFT solves one periodic internal state per contact",
                 });
             } else if law.needs_holding() {
-                return Err(Error::Unsupported {
-                    what: "harmonic balance of a set-valued or switch law without tangential stiffness",
-                    reason: "needs the DLFT scheme, not yet implemented: use Arctangent or a Jenkins contact",
-                });
+                let f_s = law.static_coefficient();
+                let coulomb = is_coulomb(law);
+                if !coulomb {
+                    return Err(Error::Unsupported {
+                        what: "harmonic balance (DLFT) of a set-valued law with a Stribeck drop",
+                        reason: "the DLFT contact is a Coulomb law (f_s = f_d): use Arctangent on the Stribeck curve",
+                    });
+                }
+                if c.surface_velocity() != 0.0 {
+                    return Err(Error::Unsupported {
+                        what: "harmonic balance (DLFT) of a contact on a moving belt",
+                        reason: "the DLFT displacement u + v t is not periodic: use Arctangent",
+                    });
+                }
+                Source::Dlft {
+                    f_s: c.normal_load() * f_s,
+                }
             } else {
                 Source::Friction {
                     contact: j,
@@ -607,6 +703,41 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
                 reason: "H = 0 (statics) cannot represent a friction contact: use H >= 1",
             });
         }
+        let dlft: Vec<&Element> = elements
+            .iter()
+            .filter(|e| matches!(e.source, Source::Dlft { .. }))
+            .collect();
+        for (i, a) in dlft.iter().enumerate() {
+            for b in &dlft[..i] {
+                let dot: f64 = a
+                    .direction
+                    .iter()
+                    .map(|&(d, w)| {
+                        w * b
+                            .direction
+                            .iter()
+                            .filter(|(d2, _)| *d2 == d)
+                            .map(|(_, w2)| w2)
+                            .sum::<f64>()
+                    })
+                    .sum();
+                if dot != 0.0 {
+                    return Err(Error::Unsupported {
+                        what: "harmonic balance (DLFT) of set-valued contacts with coupled directions",
+                        reason: "the DLFT contacts' directions must be orthogonal (each predicts its force from the linear residual alone)",
+                    });
+                }
+            }
+        }
+        let has_dlft = !dlft.is_empty();
+        let dlft_penalty = (0..n)
+            .map(|i| system.stiffness()[(i, i)])
+            .fold(0.0_f64, f64::max);
+        let dlft_penalty = if dlft_penalty > 0.0 && dlft_penalty.is_finite() {
+            dlft_penalty
+        } else {
+            1.0
+        };
         let n_elements = elements.len();
         let mut aft = Aft::new(layout.clone(), h_max, time_samples);
         if elements
@@ -642,6 +773,17 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
             forcing_scale: 1.0,
             load_scale: 1.0,
             load_derivative: false,
+            dlft_penalty,
+            dlft_g: if has_dlft {
+                DMatrix::zeros(m, n * m)
+            } else {
+                DMatrix::zeros(0, 0)
+            },
+            dlft_jg: if has_dlft {
+                DMatrix::zeros(m, n * m)
+            } else {
+                DMatrix::zeros(0, 0)
+            },
             layout,
         })
     }
@@ -699,6 +841,24 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
             stability: on,
             ..self
         }
+    }
+
+    /// The DLFT penalty `ε` of the set-valued contacts (force per displacement;
+    /// default: the largest diagonal entry of `K`). It changes the Newton
+    /// path, not the converged solution (see the [module docs](self)).
+    pub fn with_dlft_penalty(self, epsilon: f64) -> Result<Self> {
+        positive("dlft penalty", epsilon)?;
+        Ok(Self {
+            dlft_penalty: epsilon,
+            ..self
+        })
+    }
+
+    /// Whether a contact is solved by DLFT (a set-valued law without `k_t`).
+    fn has_dlft(&self) -> bool {
+        self.elements
+            .iter()
+            .any(|e| matches!(e.source, Source::Dlft { .. }))
     }
 
     /// Locate the peak of the amplitude of harmonic `h ≥ 1` of dof `dof` along a
@@ -900,6 +1060,10 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
                     aft.jenkins_load_sensitivity(*f_s);
                 }
             }
+            Source::Dlft { f_s } => {
+                // the correction march is a Jenkins element of stiffness ε on Ũ
+                aft.jenkins(self.dlft_penalty, f_s * self.load_scale)?;
+            }
             Source::User(el) => {
                 for j in 0..aft.n_t {
                     let (f, a, b) = el.force(aft.u[j], aft.ud[j]);
@@ -937,76 +1101,177 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
     ) -> Result<()> {
         let n = self.n;
         let m = self.layout.len();
-        for ei in 0..self.active.len() {
-            let e = self.active[ei];
-            if self.load_derivative && matches!(self.elements[e].source, Source::User(_)) {
-                continue;
-            }
-            self.project(e, x);
-            self.aft.synthesize(&self.coef, omega);
-            self.element_series(e, omega)?;
-            let want_g = jac.is_some();
-            self.aft.project_force(
-                &mut self.local_f,
-                if want_g {
-                    Some(&mut self.local_g)
-                } else {
-                    None
-                },
-            );
-            let dynamic = matches!(self.elements[e].source, Source::Dynamic { .. });
-            if dynamic && fv.is_some() {
-                return Err(Error::Unsupported {
-                    what: "Hill stability with a dynamic friction law",
-                    reason: "the internal state adds exponents the second-order Hill problem does not hold",
-                });
-            }
-            if dynamic && jac.is_some() {
-                self.aft.dynamic_jacobian(&mut self.local_j);
-            } else if jac.is_some() || fv.is_some() {
-                self.aft.jacobian(
-                    omega,
-                    &mut self.local_j,
-                    if fv.is_some() {
-                        Some(&mut self.local_jv)
+        // DLFT contacts last: they predict their force from the rest of the residual
+        for pass in 0..2 {
+            for ei in 0..self.active.len() {
+                let e = self.active[ei];
+                let is_dlft = matches!(self.elements[e].source, Source::Dlft { .. });
+                if is_dlft != (pass == 1) {
+                    continue;
+                }
+                if self.load_derivative && matches!(self.elements[e].source, Source::User(_)) {
+                    continue;
+                }
+                if is_dlft {
+                    self.dlft_element(
+                        e,
+                        x,
+                        omega,
+                        r,
+                        jac.as_mut().map(|(a, b)| (&mut **a, &mut **b)),
+                        fv.is_some(),
+                    )?;
+                    continue;
+                }
+                self.project(e, x);
+                self.aft.synthesize(&self.coef, omega);
+                self.element_series(e, omega)?;
+                let want_g = jac.is_some();
+                self.aft.project_force(
+                    &mut self.local_f,
+                    if want_g {
+                        Some(&mut self.local_g)
                     } else {
                         None
                     },
                 );
-                if let Source::Jenkins { k_t, .. } = self.elements[e].source {
-                    self.aft.jenkins_memory(k_t, &mut self.local_j);
+                let dynamic = matches!(self.elements[e].source, Source::Dynamic { .. });
+                if dynamic && fv.is_some() {
+                    return Err(Error::Unsupported {
+                    what: "Hill stability with a dynamic friction law",
+                    reason: "the internal state adds exponents the second-order Hill problem does not hold",
+                });
+                }
+                if dynamic && jac.is_some() {
+                    self.aft.dynamic_jacobian(&mut self.local_j);
+                } else if jac.is_some() || fv.is_some() {
+                    self.aft.jacobian(
+                        omega,
+                        &mut self.local_j,
+                        if fv.is_some() {
+                            Some(&mut self.local_jv)
+                        } else {
+                            None
+                        },
+                    );
+                    if let Source::Jenkins { k_t, .. } = self.elements[e].source {
+                        self.aft.jenkins_memory(k_t, &mut self.local_j);
+                    }
+                }
+                let dir = &self.elements[e].direction;
+                for a in 0..m {
+                    for &(d, w) in dir {
+                        r[a * n + d] += w * self.local_f[a];
+                    }
+                }
+                if let Some((fx, fp)) = jac.as_mut() {
+                    for a in 0..m {
+                        for &(d, w) in dir {
+                            fp[a * n + d] += w * self.local_g[a];
+                            for b in 0..m {
+                                let v = self.local_j[(a, b)];
+                                for &(d2, w2) in dir {
+                                    fx[(a * n + d, b * n + d2)] += w * w2 * v;
+                                }
+                            }
+                        }
+                    }
+                }
+                if let Some(fvm) = fv.as_mut() {
+                    for a in 0..m {
+                        for &(d, w) in dir {
+                            for b in 0..m {
+                                let v = self.local_jv[(a, b)];
+                                for &(d2, w2) in dir {
+                                    fvm[(a * n + d, b * n + d2)] += w * w2 * v;
+                                }
+                            }
+                        }
+                    }
                 }
             }
-            let dir = &self.elements[e].direction;
-            for a in 0..m {
+        }
+        Ok(())
+    }
+
+    /// One DLFT contact (Nacivet et al. 2003): the prediction
+    /// `Λ̂ = −c wᵀR_o + ε U` from the rest of the residual `R_o` (in `r`), the
+    /// stick/slip correction march on `Ũ = Λ̂/ε`, the force back into `r` and
+    /// its Jacobian `(∂F/∂Ũ)(∂Ũ/∂X)` into `jac`.
+    fn dlft_element(
+        &mut self,
+        e: usize,
+        x: &[f64],
+        omega: f64,
+        r: &mut [f64],
+        jac: Option<(&mut DMatrix<f64>, &mut [f64])>,
+        hill: bool,
+    ) -> Result<()> {
+        if hill {
+            return Err(Error::Unsupported {
+                what: "Hill stability with a DLFT (set-valued) contact",
+                reason:
+                    "the DLFT force depends on the inertia of the residual, not on the motion alone",
+            });
+        }
+        if self.load_derivative {
+            return Err(Error::Unsupported {
+                what: "normal-load continuation with a DLFT (set-valued) contact",
+                reason: "the load sensitivity of the DLFT force is not implemented",
+            });
+        }
+        let n = self.n;
+        let m = self.layout.len();
+        let eps = self.dlft_penalty;
+        let dir = &self.elements[e].direction;
+        let ww: f64 = dir.iter().map(|(_, w)| w * w).sum();
+        let c = 1.0 / (ww * eps);
+        for (a, out) in self.coef.iter_mut().enumerate() {
+            *out = dir
+                .iter()
+                .map(|&(d, w)| w * (x[a * n + d] - c * r[a * n + d]))
+                .sum();
+        }
+        self.aft.synthesize(&self.coef, omega);
+        self.element_series(e, omega)?;
+        self.aft.project_force(&mut self.local_f, None);
+        let dir = &self.elements[e].direction;
+        if let Some((fx, fp)) = jac {
+            self.aft.jacobian(omega, &mut self.local_j, None);
+            self.aft.jenkins_memory(eps, &mut self.local_j);
+            // ∂Ũ_b/∂X = Σ_d w_d (δ_{b n + d} − c ∂R_o[b n + d]/∂X), ∂Ũ_b/∂Ω likewise
+            let mut gp = std::mem::take(&mut self.local_g);
+            for (b, gp_b) in gp.iter_mut().enumerate().take(m) {
+                let mut p = 0.0;
+                for col in 0..n * m {
+                    self.dlft_g[(b, col)] = 0.0;
+                }
                 for &(d, w) in dir {
-                    r[a * n + d] += w * self.local_f[a];
+                    let row = b * n + d;
+                    for col in 0..n * m {
+                        self.dlft_g[(b, col)] -= w * c * fx[(row, col)];
+                    }
+                    self.dlft_g[(b, row)] += w;
+                    p -= w * c * fp[row];
                 }
+                *gp_b = p;
             }
-            if let Some((fx, fp)) = jac.as_mut() {
-                for a in 0..m {
-                    for &(d, w) in dir {
-                        fp[a * n + d] += w * self.local_g[a];
-                        for b in 0..m {
-                            let v = self.local_j[(a, b)];
-                            for &(d2, w2) in dir {
-                                fx[(a * n + d, b * n + d2)] += w * w2 * v;
-                            }
-                        }
+            self.dlft_jg.gemm(1.0, &self.local_j, &self.dlft_g, 0.0);
+            for a in 0..m {
+                let jp: f64 = (0..m).map(|b| self.local_j[(a, b)] * gp[b]).sum();
+                for &(d, w) in dir {
+                    let row = a * n + d;
+                    fp[row] += w * jp;
+                    for col in 0..n * m {
+                        fx[(row, col)] += w * self.dlft_jg[(a, col)];
                     }
                 }
             }
-            if let Some(fvm) = fv.as_mut() {
-                for a in 0..m {
-                    for &(d, w) in dir {
-                        for b in 0..m {
-                            let v = self.local_jv[(a, b)];
-                            for &(d2, w2) in dir {
-                                fvm[(a * n + d, b * n + d2)] += w * w2 * v;
-                            }
-                        }
-                    }
-                }
+            self.local_g = gp;
+        }
+        for a in 0..m {
+            for &(d, w) in dir {
+                r[a * n + d] += w * self.local_f[a];
             }
         }
         Ok(())
@@ -1036,6 +1301,17 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
         let mut r = vec![0.0; self.unknowns()];
         self.check(x, omega, r.len(), "nonlinear forces")?;
         let Some(mut cy) = self.cyclic.take() else {
+            if self.has_dlft() {
+                // DLFT predicts from the linear residual: add it, then take it off
+                let mut lin = vec![0.0; r.len()];
+                self.linear_residual(x, omega, &mut lin);
+                r.copy_from_slice(&lin);
+                self.nonlinear(x, omega, &mut r, None, None)?;
+                for (v, l) in r.iter_mut().zip(&lin) {
+                    *v -= l;
+                }
+                return Ok(r);
+            }
             self.nonlinear(x, omega, &mut r, None, None)?;
             return Ok(r);
         };
@@ -1072,6 +1348,12 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
                 name: "sector_dofs",
                 value: sector_dofs as f64,
                 reason: "the dofs per sector must divide the system's dofs",
+            });
+        }
+        if self.has_dlft() {
+            return Err(Error::Unsupported {
+                what: "the cyclic-symmetry reduction with a DLFT (set-valued) contact",
+                reason: "not implemented: use a Jenkins contact or Arctangent",
             });
         }
         let sectors = self.n / sector_dofs;
@@ -1282,6 +1564,8 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
             out
         } else {
             self.linear_jacobian(x, omega, fx, fp);
+            // DLFT contacts predict their force from the residual of the rest
+            self.linear_residual(x, omega, &mut r);
             self.nonlinear(x, omega, &mut r, Some((fx, fp)), None)
         };
         self.scratch_r = r;
@@ -1320,15 +1604,20 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
     /// backtracking line search on `‖R‖₂` (steps halved up to 20 times until
     /// the residual decreases).
     ///
-    /// Errors: [`Error::NoConvergence`] (iterations, last residual norm) when the
-    /// budget is used up or no step decreases the residual;
-    /// [`Error::SingularJacobian`]; the residual's own errors.
+    /// Errors ([`HbFailure`], with the last iterate `X`, its residual norm, the
+    /// iterations and the residual history; `?` turns it into its
+    /// [`HbFailure::error`]): [`Error::NoConvergence`] when the budget is used
+    /// up or no step decreases the residual; [`Error::SingularJacobian`]; the
+    /// residual's own errors (bad lengths, `Ω ≤ 0`, a non-finite force).
+    // the failure carries the last iterate by design (issue 11, item 4); it is
+    // built once per failed solve, never in a loop
+    #[allow(clippy::result_large_err)]
     pub fn solve(
         &mut self,
         x0: &[f64],
         omega: f64,
         settings: &NewtonSettings,
-    ) -> Result<HbSolution> {
+    ) -> std::result::Result<HbSolution, HbFailure> {
         let nu = self.unknowns();
         let mut x = x0.to_vec();
         let mut r = vec![0.0; nu];
@@ -1336,11 +1625,26 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
         let mut r_trial = vec![0.0; nu];
         let mut fx = DMatrix::zeros(nu, nu);
         let mut fp = vec![0.0; nu];
-        self.residual(&x, omega, &mut r)?;
+        let mut history = Vec::new();
+        let fail = |error: Error, x: Vec<f64>, iterations: usize, history: Vec<f64>| {
+            let residual = history.last().copied().unwrap_or(f64::INFINITY);
+            HbFailure {
+                error,
+                x,
+                omega,
+                iterations,
+                residual,
+                history,
+            }
+        };
+        if let Err(e) = self.residual(&x, omega, &mut r) {
+            return Err(fail(e, x, 0, history));
+        }
         let norm2 = |v: &[f64]| v.iter().map(|a| a * a).sum::<f64>().sqrt();
         let norm_inf = |v: &[f64]| v.iter().fold(0.0_f64, |m, a| m.max(a.abs()));
         for it in 0..=settings.max_iterations {
             let res = norm_inf(&r);
+            history.push(res);
             if res <= settings.tolerance {
                 return Ok(HbSolution {
                     x,
@@ -1352,12 +1656,17 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
             if it == settings.max_iterations {
                 break;
             }
-            self.jacobian(&x, omega, &mut fx, &mut fp)?;
+            if let Err(e) = self.jacobian(&x, omega, &mut fx, &mut fp) {
+                return Err(fail(e, x, it, history));
+            }
             let rhs = nalgebra::DVector::from_iterator(nu, r.iter().map(|v| -v));
-            let dx = fx.clone().lu().solve(&rhs).ok_or(Error::SingularJacobian {
-                what: "harmonic-balance Jacobian",
-                parameter: omega,
-            })?;
+            let Some(dx) = fx.clone().lu().solve(&rhs) else {
+                let e = Error::SingularJacobian {
+                    what: "harmonic-balance Jacobian",
+                    parameter: omega,
+                };
+                return Err(fail(e, x, it, history));
+            };
             let r0 = norm2(&r);
             let mut alpha = 1.0;
             let mut accepted = false;
@@ -1374,20 +1683,22 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
                 alpha *= 0.5;
             }
             if !accepted {
-                return Err(Error::NoConvergence {
+                let e = Error::NoConvergence {
                     what: "harmonic-balance Newton (line search found no decrease)",
                     iterations: it + 1,
                     residual: res,
-                });
+                };
+                return Err(fail(e, x, it + 1, history));
             }
             std::mem::swap(&mut x, &mut trial);
             std::mem::swap(&mut r, &mut r_trial);
         }
-        Err(Error::NoConvergence {
+        let e = Error::NoConvergence {
             what: "harmonic-balance Newton",
             iterations: settings.max_iterations,
             residual: norm_inf(&r),
-        })
+        };
+        Err(fail(e, x, settings.max_iterations, history))
     }
 
     /// Traces the frequency response from `x0` at `omega0` with
@@ -1472,6 +1783,12 @@ impl<L: FrictionLaw, E: Excitation> ContinuationProblem for ParameterProblem<'_,
         match self.parameter {
             Parameter::Frequency => self.hb.jacobian(x, omega, fx, fp),
             Parameter::ForcingScale { .. } => {
+                if self.hb.has_dlft() {
+                    return Err(Error::Unsupported {
+                        what: "forcing-scale continuation with a DLFT (set-valued) contact",
+                        reason: "the forcing sensitivity of the DLFT force is not implemented",
+                    });
+                }
                 let mut fo = std::mem::take(&mut self.fp_omega);
                 fo.resize(fp.len(), 0.0);
                 let out = self.hb.jacobian(x, omega, fx, &mut fo);
@@ -1601,7 +1918,7 @@ impl<L: FrictionLaw, E: Excitation> ContinuationProblem for HarmonicBalance<L, E
             .elements
             .iter()
             .any(|e| matches!(e.source, Source::Dynamic { .. }));
-        if self.stability && self.cyclic.is_none() && !dynamic {
+        if self.stability && self.cyclic.is_none() && !dynamic && !self.has_dlft() {
             Ok(Some(self.is_stable(x, p)?))
         } else {
             Ok(None)
