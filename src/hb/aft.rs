@@ -64,6 +64,10 @@ pub(crate) struct Aft {
     dz: Vec<f64>,
     dlam: Vec<f64>,
     step_gain: Vec<f64>,
+    /// Dynamic laws: `dφ_b/dτ` at the samples, `rate[j·m + b]` (the basis
+    /// rates of the sensitivity recurrence, tabulated once instead of two
+    /// `sin`/`cos` per sample, coefficient and call).
+    rate: Vec<f64>,
 }
 
 impl std::fmt::Debug for Aft {
@@ -187,6 +191,7 @@ impl Aft {
             dz: Vec::new(),
             dlam: Vec::new(),
             step_gain: Vec::new(),
+            rate: Vec::new(),
         }
     }
 
@@ -197,6 +202,10 @@ impl Aft {
         self.dz = vec![0.0; n * (m + 1)];
         self.dlam = vec![0.0; n * (m + 1)];
         self.step_gain = vec![0.0; n];
+        let inv_n = 1.0 / n as f64;
+        self.rate = (0..n * m)
+            .map(|k| basis_rate(self.layout[k % m], TAU * (k / m) as f64 * inv_n))
+            .collect();
     }
 
     /// Dynamic (one-state) friction law, `ż = r(v, z)` affine in `z` (LuGre),
@@ -221,7 +230,6 @@ impl Aft {
         let (n, m) = (self.n_t, self.layout.len());
         let w = m + 1;
         let h = TAU / (omega * n as f64);
-        let inv_n = 1.0 / n as f64;
         // typical size of z: its steady value in unit-speed sliding
         let zs = law.steady_state(1.0).abs().max(1e-300);
         // step coefficients at the midpoint velocity
@@ -291,11 +299,12 @@ impl Aft {
             let (e, p1, dp1) = phi(x);
             let zi = self.z[i];
             let cx = e * zi + r0 * h * dp1; // ∂z⁺/∂x
-            let (ti, tj) = (TAU * i as f64 * inv_n, TAU * j as f64 * inv_n);
             for b in 0..w {
                 let (dvm, dh) = if b < m {
-                    let c = self.layout[b];
-                    (0.5 * omega * (basis_rate(c, ti) + basis_rate(c, tj)), 0.0)
+                    (
+                        0.5 * omega * (self.rate[i * m + b] + self.rate[j * m + b]),
+                        0.0,
+                    )
                 } else {
                     (0.5 * (self.ud[i] + self.ud[j]) / omega, -h / omega)
                 };
@@ -330,10 +339,9 @@ impl Aft {
             let st = ContactState::sliding(v).with_z(self.z[j]);
             let p = law.partials(&st);
             self.f[j] = normal * law.coefficient(&st);
-            let tau = TAU * j as f64 * inv_n;
             for b in 0..w {
                 let dv = if b < m {
-                    omega * basis_rate(self.layout[b], tau)
+                    omega * self.rate[j * m + b]
                 } else {
                     self.ud[j] / omega
                 };

@@ -478,12 +478,86 @@ struct Cyclic {
     sector: usize,
     /// Number of sectors `N`.
     sectors: usize,
-    /// Phase step `Δφ` of the running wave.
-    phase_step: f64,
     full_x: Vec<f64>,
     full_r: Vec<f64>,
     full_fx: DMatrix<f64>,
     full_fp: Vec<f64>,
+    /// `(sin θ, cos θ)` of the rotation of sector `j`, `θ = h j Δφ`, at
+    /// `rot[b·N + j]` for the block `b` of harmonic `h` (tabulated once).
+    rot: Vec<(f64, f64)>,
+    /// The linear operator reduced to sector 0 (see [`Cyclic::reduced_linear`]):
+    /// per block `b`, `[K̄]` for the mean, `[K_c, K_s, M_c, M_s, C_c, C_s]` for
+    /// the cosine block of `h` (`X_c = Σ_j X_{0j} cos θ_j`, `X_s = Σ_j X_{0j} sin θ_j`,
+    /// `X_{0j}` the sector-0 rows, sector-`j` columns), empty for a sine block.
+    lin: Vec<Vec<DMatrix<f64>>>,
+    /// Dofs whose rows of `full_fx` the Jacobian writes: sector 0 and the
+    /// dofs of the active elements.
+    rows: Vec<usize>,
+}
+
+impl Cyclic {
+    /// Adds the linear part of the reduced `∂R/∂X` to `fx` and of `∂R/∂Ω`
+    /// (at the sector-0 coefficients `x`) to `fp`. For the cosine/sine pair of
+    /// `h`, `w = hΩ`, `D_{c,s} = K_{c,s} − w² M_{c,s}`: the sector-0 balance
+    /// `R_c = D_c Q_c + D_s Q_s + w (C_c Q_s − C_s Q_c)`,
+    /// `R_s = D_c Q_s − D_s Q_c − w (C_c Q_c + C_s Q_s)` (the full residual with
+    /// `Q(j)` the rotated copies), so `∂R_c/∂Q_c = ∂R_s/∂Q_s = D_c − w C_s`,
+    /// `∂R_c/∂Q_s = −∂R_s/∂Q_c = D_s + w C_c`.
+    fn reduced_linear(
+        &self,
+        layout: &[Coefficient],
+        x: &[f64],
+        omega: f64,
+        fx: &mut DMatrix<f64>,
+        fp: &mut [f64],
+    ) {
+        let s = self.sector;
+        let mut b = 0;
+        while b < layout.len() {
+            match layout[b] {
+                Coefficient::Mean => {
+                    let k0 = &self.lin[b][0];
+                    for l in 0..s {
+                        for l2 in 0..s {
+                            fx[(b * s + l, b * s + l2)] += k0[(l, l2)];
+                        }
+                    }
+                    b += 1;
+                }
+                Coefficient::Cos(h) | Coefficient::Sin(h) => {
+                    let [kc, ks, mc, ms, cc, cs] = &self.lin[b][..] else {
+                        b += 2;
+                        continue;
+                    };
+                    let hf = h as f64;
+                    let w = hf * omega;
+                    let (bc, bs) = (b * s, (b + 1) * s);
+                    for l in 0..s {
+                        let (mut pc, mut ps) = (0.0, 0.0);
+                        for l2 in 0..s {
+                            let dc = kc[(l, l2)] - w * w * mc[(l, l2)];
+                            let ds = ks[(l, l2)] - w * w * ms[(l, l2)];
+                            let diag = dc - w * cs[(l, l2)];
+                            let off = ds + w * cc[(l, l2)];
+                            fx[(bc + l, bc + l2)] += diag;
+                            fx[(bs + l, bs + l2)] += diag;
+                            fx[(bc + l, bs + l2)] += off;
+                            fx[(bs + l, bc + l2)] -= off;
+                            let (qc, qs) = (x[bc + l2], x[bs + l2]);
+                            let dm = -2.0 * hf * hf * omega;
+                            pc += dm * (mc[(l, l2)] * qc + ms[(l, l2)] * qs)
+                                + hf * (cc[(l, l2)] * qs - cs[(l, l2)] * qc);
+                            ps += dm * (mc[(l, l2)] * qs - ms[(l, l2)] * qc)
+                                - hf * (cc[(l, l2)] * qc + cs[(l, l2)] * qs);
+                        }
+                        fp[bc + l] += pc;
+                        fp[bs + l] += ps;
+                    }
+                    b += 2;
+                }
+            }
+        }
+    }
 }
 
 impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
@@ -1080,12 +1154,55 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
         let mut cy = Cyclic {
             sector: sector_dofs,
             sectors,
-            phase_step,
             full_x: vec![0.0; nm],
             full_r: vec![0.0; nm],
             full_fx: DMatrix::zeros(nm, nm),
             full_fp: vec![0.0; nm],
+            rot: Vec::new(),
+            lin: Vec::new(),
+            rows: Vec::new(),
         };
+        let m = self.layout.len();
+        cy.rot = (0..m * sectors)
+            .map(|k| match self.layout[k / sectors] {
+                Coefficient::Mean => (0.0, 1.0),
+                Coefficient::Cos(h) | Coefficient::Sin(h) => {
+                    (h as f64 * (k % sectors) as f64 * phase_step).sin_cos()
+                }
+            })
+            .collect();
+        let block = |a: &DMatrix<f64>, b: usize, pick: fn((f64, f64)) -> f64| {
+            let mut out = DMatrix::zeros(sector_dofs, sector_dofs);
+            for j in 0..sectors {
+                let f = pick(cy.rot[b * sectors + j]);
+                for l in 0..sector_dofs {
+                    for l2 in 0..sector_dofs {
+                        out[(l, l2)] += f * a[(l, j * sector_dofs + l2)];
+                    }
+                }
+            }
+            out
+        };
+        let (mm, cc, kk) = (
+            self.system.mass(),
+            self.system.damping(),
+            self.system.stiffness(),
+        );
+        let (cos, sin): (fn((f64, f64)) -> f64, fn((f64, f64)) -> f64) = (|r| r.1, |r| r.0);
+        cy.lin = (0..m)
+            .map(|b| match self.layout[b] {
+                Coefficient::Mean => vec![block(kk, b, |_| 1.0)],
+                Coefficient::Cos(_) => vec![
+                    block(kk, b, cos),
+                    block(kk, b, sin),
+                    block(mm, b, cos),
+                    block(mm, b, sin),
+                    block(cc, b, cos),
+                    block(cc, b, sin),
+                ],
+                Coefficient::Sin(_) => Vec::new(),
+            })
+            .collect();
         // the forcing must be the running wave of its sector-0 part
         let f0: Vec<f64> = {
             let mut r = vec![0.0; sector_dofs * self.layout.len()];
@@ -1115,6 +1232,13 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
                     .any(|&(d, _)| d < sector_dofs)
             })
             .collect();
+        let mut rows: Vec<usize> = (0..sector_dofs).collect();
+        for &e in &self.active {
+            rows.extend(self.elements[e].direction.iter().map(|&(d, _)| d));
+        }
+        rows.sort_unstable();
+        rows.dedup();
+        cy.rows = rows;
         self.local_j = DMatrix::zeros(self.layout.len(), self.layout.len());
         self.cyclic = Some(cy);
         Ok(self)
@@ -1134,9 +1258,9 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
                     }
                     b += 1;
                 }
-                Coefficient::Cos(h) | Coefficient::Sin(h) => {
+                Coefficient::Cos(_) | Coefficient::Sin(_) => {
                     for j in 0..cy.sectors {
-                        let (sn, cs) = (h as f64 * j as f64 * cy.phase_step).sin_cos();
+                        let (sn, cs) = cy.rot[b * cy.sectors + j];
                         for l in 0..s {
                             let (qc, qs) = (x[b * s + l], x[(b + 1) * s + l]);
                             cy.full_x[b * n + j * s + l] = qc * cs + qs * sn;
@@ -1179,9 +1303,9 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
                             }
                             b += 1;
                         }
-                        Coefficient::Cos(h) | Coefficient::Sin(h) => {
+                        Coefficient::Cos(_) | Coefficient::Sin(_) => {
                             for j in 0..cy.sectors {
-                                let (sn, cs) = (h as f64 * j as f64 * cy.phase_step).sin_cos();
+                                let (sn, cs) = cy.rot[b * cy.sectors + j];
                                 for l2 in 0..s {
                                     let jc = cy.full_fx[(row_full, b * n + j * s + l2)];
                                     let js = cy.full_fx[(row_full, (b + 1) * n + j * s + l2)];
@@ -1269,7 +1393,18 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
         r.resize(self.n * self.layout.len(), 0.0);
         let out = if let Some(mut cy) = self.cyclic.take() {
             self.expand(&mut cy, x);
-            self.linear_jacobian(&cy.full_x, omega, &mut cy.full_fx, &mut cy.full_fp);
+            // only the rows the nonlinear elements write and the reduction
+            // reads are cleared; the linear part is added reduced
+            let nm = cy.full_fp.len();
+            for a in 0..self.layout.len() {
+                for &d in &cy.rows {
+                    let row = a * self.n + d;
+                    cy.full_fp[row] = 0.0;
+                    for col in 0..nm {
+                        cy.full_fx[(row, col)] = 0.0;
+                    }
+                }
+            }
             let out = self.nonlinear(
                 &cy.full_x,
                 omega,
@@ -1278,6 +1413,7 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
                 None,
             );
             self.reduce_jacobian(&cy, fx, fp);
+            cy.reduced_linear(&self.layout, x, omega, fx, fp);
             self.cyclic = Some(cy);
             out
         } else {
