@@ -30,10 +30,12 @@
 //!
 //! `--bench` adds the full-30 HB curve (no reduction) and repeats the
 //! one-sector curve (`--repeat R`, default 5) for the ratio one sector / full
-//! ring, all in the same process. `--quick`: 9 time-domain ratios, 1 ND only.
+//! ring, all in the same process. `--quick`: 9 time-domain ratios, 1 ND only;
+//! `--nd K`: only `K` nodal diameters.
 //!
-//! Writes `hb_disk_frf.png` and `hb_disk_frf.csv` (HB branch points:
-//! `nd, ratio, omega, power, amplitude_h1, amplitude_h2`) and
+//! Writes `hb_disk_frf.png` and `hb_disk_frf.csv` (HB branch points at H and
+//! at `2H + 1`, `N_t` doubled: `nd, harmonics, ratio, omega, power,
+//! amplitude_h1, amplitude_h2`) and
 //! `hb_disk_frf_time_domain.csv` (`nd, ratio, omega, power_mean, power_min,
 //! power_max, hb_power, wall_s`) into `--out DIR` (default `target/figures/`);
 //! the last line of stdout is a JSON summary.
@@ -63,6 +65,8 @@ struct Options {
     samples: usize,
     bench: bool,
     repeat: usize,
+    /// Only this nodal diameter (1 or 2).
+    nd: Option<usize>,
 }
 
 fn parse_args() -> support::Result<(Options, Vec<String>)> {
@@ -71,6 +75,7 @@ fn parse_args() -> support::Result<(Options, Vec<String>)> {
         samples: 120,
         bench: false,
         repeat: 5,
+        nd: None,
     };
     let mut rest = Vec::new();
     let mut args = std::env::args().skip(1);
@@ -85,6 +90,7 @@ fn parse_args() -> support::Result<(Options, Vec<String>)> {
             "--samples" => o.samples = num("--samples", args.next())?,
             "--repeat" => o.repeat = num("--repeat", args.next())?.max(1),
             "--bench" => o.bench = true,
+            "--nd" => o.nd = Some(num("--nd", args.next())?),
             _ => rest.push(a),
         }
     }
@@ -131,6 +137,8 @@ fn contact_power(hb: &mut DiskHb, x: &[f64], omega: f64) -> support::Result<f64>
 struct Curve {
     rows: Vec<[f64; 5]>,
     wall_s: f64,
+    /// Continuation restarts past corrector failures.
+    restarts: usize,
 }
 
 fn settings_for(nd: usize) -> support::Result<ContinuationSettings> {
@@ -142,15 +150,43 @@ fn settings_for(nd: usize) -> support::Result<ContinuationSettings> {
 }
 
 fn hb_curve(nd: usize, o: &Options, reduced: bool) -> support::Result<Curve> {
+    use stickslip::continuation::StopReason;
     let t0 = Instant::now();
     let mut hb = disk_hb(nd, o, reduced)?;
     let w = presets::omega_nd_open(nd);
-    let x0 = hb.linear_guess(0.4 * w)?;
-    let x0 = hb.solve(&x0, 0.4 * w, &NewtonSettings::default())?.x;
-    let branch = hb.frequency_response(&x0, 0.4 * w, &settings_for(nd)?)?;
+    let settings = settings_for(nd)?;
+    let hi = settings.p_range().1;
+    let mut start = 0.4 * w;
+    let x0 = hb.linear_guess(start)?;
+    let mut x = hb.solve(&x0, start, &NewtonSettings::default())?.x;
+    let mut points = Vec::new();
+    let mut restarts = 0;
+    // a corrector failure (a sharp turn of the branch at the smallest step) is
+    // stepped over: Newton at a frequency 0.005 Ω_nd beyond the last point,
+    // the continuation restarted there (at most 20 times)
+    loop {
+        let branch = hb.frequency_response(&x, start, &settings)?;
+        let last = branch.points.last().map(|p| (p.x.clone(), p.p));
+        points.extend(branch.points);
+        match (branch.stop, last) {
+            (StopReason::CorrectorFailed(e), Some((xl, pl))) if pl < hi && restarts < 20 => {
+                restarts += 1;
+                eprintln!(
+                    "  {nd} ND (H = {}): corrector failed at ratio {:.4} ({e}); restarting 0.005 beyond",
+                    o.harmonics,
+                    pl / w
+                );
+                start = (pl + 0.005 * w).min(hi);
+                x = hb
+                    .solve(&xl, start, &NewtonSettings::default().max_iterations(100))?
+                    .x;
+            }
+            _ => break,
+        }
+    }
     let wall_s = t0.elapsed().as_secs_f64();
-    let mut rows = Vec::with_capacity(branch.points.len());
-    for p in &branch.points {
+    let mut rows = Vec::with_capacity(points.len());
+    for p in &points {
         let power = contact_power(&mut hb, &p.x, p.p)?;
         rows.push([
             p.p / w,
@@ -160,21 +196,60 @@ fn hb_curve(nd: usize, o: &Options, reduced: bool) -> support::Result<Curve> {
             hb.amplitude(&p.x, 0, 2),
         ]);
     }
-    Ok(Curve { rows, wall_s })
+    Ok(Curve {
+        rows,
+        wall_s,
+        restarts,
+    })
 }
 
 /// HB solved at the given ratios one after the other (each from the last
 /// solution): the HB counterpart of the time-domain sweep. Returns the powers
 /// and the wall time.
-fn hb_points(nd: usize, o: &Options, ratios: &[f64]) -> support::Result<(Vec<f64>, f64)> {
+fn hb_points(
+    nd: usize,
+    o: &Options,
+    ratios: &[f64],
+    reduced: bool,
+) -> support::Result<(Vec<f64>, f64)> {
     let t0 = Instant::now();
-    let mut hb = disk_hb(nd, o, true)?;
+    let mut hb = disk_hb(nd, o, reduced)?;
     let w = presets::omega_nd_open(nd);
     let mut x = hb.linear_guess(ratios[0] * w)?;
     let mut out = Vec::with_capacity(ratios.len());
     let newton = NewtonSettings::default().max_iterations(100);
+    let mut last = ratios[0];
     for &r in ratios {
-        x = hb.solve(&x, r * w, &newton)?.x;
+        // march from the last solution; where Newton fails, in 2, 4, … 16
+        // substeps
+        let mut sub = 1;
+        let xs = loop {
+            let mut xs = x.clone();
+            let mut ok = true;
+            for k in 1..=sub {
+                let rk = last + (r - last) * k as f64 / sub as f64;
+                match hb.solve(&xs, rk * w, &newton) {
+                    Ok(sol) => xs = sol.x,
+                    Err(_) => {
+                        ok = false;
+                        break;
+                    }
+                }
+            }
+            if ok {
+                break xs;
+            }
+            if sub >= 16 {
+                // past a fold of the branch marched on: start from the
+                // linear response at this frequency
+                eprintln!("  HB march: no solution continued to ratio {r:.3}, restarting from the linear guess");
+                let x0 = hb.linear_guess(r * w)?;
+                break hb.solve(&x0, r * w, &newton)?.x;
+            }
+            sub *= 2;
+        };
+        x = xs;
+        last = r;
         out.push(contact_power(&mut hb, &x, r * w)?);
     }
     Ok((out, t0.elapsed().as_secs_f64()))
@@ -254,6 +329,8 @@ fn json_pairs(v: &[(f64, f64)]) -> String {
 struct NdResult {
     nd: usize,
     curve: Curve,
+    /// The same curve at the doubled truncation.
+    curve15: Curve,
     hb_at: Vec<f64>,
     hb_at_s: f64,
     hb15_at: Vec<f64>,
@@ -281,7 +358,11 @@ fn run() -> support::Result<()> {
     } else {
         Settings::full().sweep
     };
-    let nds: &[usize] = if cli.quick { &[1] } else { &[1, 2] };
+    let nds: Vec<usize> = match o.nd {
+        Some(nd) => vec![nd],
+        None if cli.quick => vec![1],
+        None => vec![1, 2],
+    };
     // the truncation check: H doubled, N_t doubled
     let o15 = Options {
         harmonics: 2 * o.harmonics + 1,
@@ -289,19 +370,27 @@ fn run() -> support::Result<()> {
         ..o
     };
     let mut results = Vec::new();
-    for &nd in nds {
+    for &nd in &nds {
         eprintln!(
             "{nd} ND: HB curve, H = {}, N_t = {} …",
             o.harmonics, o.samples
         );
         let curve = hb_curve(nd, &o, true)?;
         eprintln!("  {} points in {:.3} s", curve.rows.len(), curve.wall_s);
-        let (hb_at, hb_at_s) = hb_points(nd, &o, &ratios)?;
+        let curve15 = hb_curve(nd, &o15, true)?;
+        eprintln!(
+            "  H = {}, N_t = {}: {} points in {:.3} s",
+            o15.harmonics,
+            o15.samples,
+            curve15.rows.len(),
+            curve15.wall_s
+        );
+        let (hb_at, hb_at_s) = hb_points(nd, &o, &ratios, true)?;
         eprintln!(
             "  HB at the {} sweep ratios in {hb_at_s:.3} s",
             ratios.len()
         );
-        let (hb15_at, _) = hb_points(nd, &o15, &ratios)?;
+        let (hb15_at, _) = hb_points(nd, &o15, &ratios, true)?;
         // the superharmonic peak of the 1-ND curve (2ω on the 2-ND wave) on a
         // fine grid, at both truncations
         let fine = if nd == 1 {
@@ -314,8 +403,8 @@ fn run() -> support::Result<()> {
                     .unwrap_or((f64::NAN, f64::NAN))
             };
             Some((
-                top(hb_points(nd, &o, &grid)?.0),
-                top(hb_points(nd, &o15, &grid)?.0),
+                top(hb_points(nd, &o, &grid, true)?.0),
+                top(hb_points(nd, &o15, &grid, true)?.0),
             ))
         } else {
             None
@@ -327,6 +416,7 @@ fn run() -> support::Result<()> {
         results.push(NdResult {
             nd,
             curve,
+            curve15,
             hb_at,
             hb_at_s,
             hb15_at,
@@ -340,32 +430,39 @@ fn run() -> support::Result<()> {
     let mut bench = String::new();
     if o.bench {
         let mut one = Vec::new();
+        let mut one_at = Vec::new();
         for _ in 0..o.repeat {
             one.push(hb_curve(1, &o, true)?.wall_s);
+            one_at.push(hb_points(1, &o, &ratios, true)?.1);
         }
-        eprintln!("1 ND: full 30-blade HB curve (no reduction) …");
-        let full = hb_curve(1, &o, false)?;
-        let c1 = &results[0].curve;
-        let diff = full
-            .rows
+        eprintln!(
+            "1 ND: full 30-blade HB (no reduction) at the sweep ratios and along the curve …"
+        );
+        let (p_full, full_at) = hb_points(1, &o, &ratios, false)?;
+        let diff = p_full
             .iter()
-            .zip(&c1.rows)
-            .map(|(a, b)| (a[2] - b[2]).abs() / b[2].abs().max(1e-300))
+            .zip(&results[0].hb_at)
+            .map(|(a, b)| ((a - b) / b).abs())
             .fold(0.0, f64::max);
-        let one_min = one.iter().copied().fold(f64::INFINITY, f64::min);
+        let full = hb_curve(1, &o, false)?;
+        let min = |v: &[f64]| v.iter().copied().fold(f64::INFINITY, f64::min);
+        let (one_min, one_at_min) = (min(&one), min(&one_at));
+        let n_one = results[0].curve.rows.len() as f64;
+        let per_point = (full.wall_s / full.rows.len() as f64) / (one_min / n_one);
         bench = format!(
-            ",\"bench\":{{\"repeat\":{},\"one_sector_curve_min_s\":{one_min:.4},\"one_sector_curve_median_s\":{:.4},\"full_curve_s\":{:.3},\"full_points\":{},\"ratio_full_one_sector\":{:.1},\"full_vs_one_sector_max_rel_power_diff\":{diff:.2e}}}",
+            ",\"bench\":{{\"repeat\":{},\"one_sector_at_sweep_min_s\":{one_at_min:.4},\"full_at_sweep_s\":{full_at:.3},\"ratio_full_one_sector_at_sweep\":{:.1},\"full_vs_one_sector_max_rel_power_diff\":{diff:.2e},\"one_sector_curve_min_s\":{one_min:.4},\"one_sector_curve_median_s\":{:.4},\"one_sector_points\":{},\"full_curve_s\":{:.3},\"full_points\":{},\"ratio_full_one_sector_per_curve_point\":{per_point:.1},\"ratio_td_to_hb_at_sweep_min\":{:.1},\"ratio_td_to_hb_curve_min\":{:.1}}}",
             o.repeat,
+            full_at / one_at_min,
             median(one.clone()),
+            n_one,
             full.wall_s,
             full.rows.len(),
-            full.wall_s / one_min,
+            results[0].td_s / one_at_min,
+            results[0].td_s / one_min,
         );
         eprintln!(
-            "  full {:.3} s ({} points), one sector {one_min:.4} s: {:.1}×",
-            full.wall_s,
-            full.rows.len(),
-            full.wall_s / one_min
+            "  at the sweep ratios: full {full_at:.3} s, one sector {one_at_min:.4} s ({:.1}×, powers equal to {diff:.1e}); curve per point {per_point:.1}×",
+            full_at / one_at_min
         );
     }
 
@@ -373,8 +470,10 @@ fn run() -> support::Result<()> {
     let mut rows = Vec::new();
     let mut td_rows = Vec::new();
     for r in &results {
-        for c in &r.curve.rows {
-            rows.push([r.nd as f64, c[0], c[1], c[2], c[3], c[4]]);
+        for (hh, cv) in [(o.harmonics, &r.curve), (o15.harmonics, &r.curve15)] {
+            for c in &cv.rows {
+                rows.push([r.nd as f64, hh as f64, c[0], c[1], c[2], c[3], c[4]]);
+            }
         }
         for (k, p) in r.td.iter().enumerate() {
             td_rows.push([
@@ -394,6 +493,7 @@ fn run() -> support::Result<()> {
         "hb_disk_frf.csv",
         &[
             "nd",
+            "harmonics",
             "ratio",
             "omega",
             "power",
@@ -434,15 +534,13 @@ fn run() -> support::Result<()> {
         // time domain: the largest sampled points (the grid is too coarse
         // around the resonance for a parabola)
         let hb_peaks = peaks(&hb_line, true);
+        let hb15_line: Vec<(f64, f64)> = r.curve15.rows.iter().map(|c| (c[0], c[2])).collect();
+        let hb15_peaks = peaks(&hb15_line, true);
         let td_peaks = peaks(&td_pts, false);
-        let hb2_pts: Vec<(f64, f64)> =
-            r.td.iter()
-                .zip(&r.hb15_at)
-                .map(|(p, h)| (p.ratio, *h))
-                .collect();
         for (k, (lo, hi)) in [(0.4, 1.2), (0.4, 0.85)].into_iter().enumerate() {
             let ymax = hb_line
                 .iter()
+                .chain(&hb15_line)
                 .chain(&td_pts)
                 .filter(|p| p.0 <= hi + 1e-9)
                 .map(|p| p.1)
@@ -479,12 +577,13 @@ fn run() -> support::Result<()> {
                         .color_index(1),
                 )
                 .series(
-                    Series::scatter(hb2_pts.iter().copied().filter(|p| p.0 <= hi + 1e-9), 3)
+                    Series::line(hb15_line.iter().copied().filter(|p| p.0 <= hi + 1e-9))
                         .label(format!(
-                            "HB, H = {}, N_t = {} (at the sweep ratios)",
+                            "HB, one sector, H = {}, N_t = {}",
                             o15.harmonics, o15.samples
                         ))
-                        .color_index(2),
+                        .color_index(2)
+                        .dashed(),
                 )
                 .series(
                     Series::scatter(hb_peaks.iter().copied().filter(|p| p.0 <= hi + 1e-9), 8)
@@ -534,7 +633,7 @@ fn run() -> support::Result<()> {
             )
         });
         summary.push(format!(
-            "\"nd{}\":{{\"hb_points\":{},\"hb_curve_s\":{:.4},\"hb_at_sweep_s\":{:.4},\"td_sweep_s\":{:.2},\"sweep_ratios\":{},\"ratio_td_to_hb_curve\":{:.1},\"ratio_td_to_hb_at_sweep\":{:.1},\"hb_peaks\":{},\"td_peaks\":{},\"max_rel_diff_hb_td\":{max_rel:.4},\"max_rel_diff_at_ratio\":{:.3},\"max_rel_diff_hb{}_td\":{max_rel2:.4},\"truncation_h{}_vs_h{}\":{trunc:.2e}{fine}}}",
+            "\"nd{}\":{{\"hb_points\":{},\"hb_curve_s\":{:.4},\"hb_at_sweep_s\":{:.4},\"td_sweep_s\":{:.2},\"sweep_ratios\":{},\"ratio_td_to_hb_curve\":{:.1},\"ratio_td_to_hb_at_sweep\":{:.1},\"hb_peaks\":{},\"hb{}_points\":{},\"hb{}_curve_s\":{:.4},\"hb{}_peaks\":{},\"restarts\":[{},{}],\"td_peaks\":{},\"max_rel_diff_hb_td\":{max_rel:.4},\"max_rel_diff_at_ratio\":{:.3},\"max_rel_diff_hb{}_td\":{max_rel2:.4},\"truncation_h{}_vs_h{}\":{trunc:.2e}{fine}}}",
             r.nd,
             r.curve.rows.len(),
             r.curve.wall_s,
@@ -544,6 +643,14 @@ fn run() -> support::Result<()> {
             r.td_s / r.curve.wall_s,
             r.td_s / r.hb_at_s,
             json_pairs(&hb_peaks),
+            o15.harmonics,
+            r.curve15.rows.len(),
+            o15.harmonics,
+            r.curve15.wall_s,
+            o15.harmonics,
+            json_pairs(&hb15_peaks),
+            r.curve.restarts,
+            r.curve15.restarts,
             json_pairs(&td_peaks),
             r.td[imax].ratio,
             o15.harmonics,
