@@ -30,61 +30,8 @@ use stickslip::prelude::*;
 use stickslip::system::{ChainParams, OdeJacobian, OdeSystem};
 use stickslip::{Error, Result};
 
-/// `q̈ + c q̇ + q + κ q³ = F cos Ωt` (κ = 0 and c = 2ζ: the linear oscillator).
-#[derive(Debug, Clone)]
-struct Duffing {
-    c: f64,
-    kappa: f64,
-    force: f64,
-    omega: f64,
-}
-
-impl OdeSystem for Duffing {
-    fn dim(&self) -> usize {
-        2
-    }
-    fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
-        dy[0] = y[1];
-        dy[1] =
-            self.force * (self.omega * t).cos() - self.c * y[1] - y[0] - self.kappa * y[0].powi(3);
-    }
-    fn period(&self) -> Option<f64> {
-        Some(2.0 * PI / self.omega)
-    }
-}
-
-impl OdeJacobian for Duffing {
-    fn jacobian(&self, _t: f64, y: &[f64], jac: &mut DMatrix<f64>) {
-        jac[(0, 0)] = 0.0;
-        jac[(0, 1)] = 1.0;
-        jac[(1, 0)] = -1.0 - 3.0 * self.kappa * y[0] * y[0];
-        jac[(1, 1)] = -self.c;
-    }
-}
-
-impl ParametricOde for Duffing {
-    fn parameter(&self) -> f64 {
-        self.omega
-    }
-    fn set_parameter(&mut self, p: f64) -> Result<()> {
-        if !(p.is_finite() && p > 0.0) {
-            return Err(Error::InvalidParameter {
-                name: "omega",
-                value: p,
-                reason: "must be positive",
-            });
-        }
-        self.omega = p;
-        Ok(())
-    }
-    fn parameter_derivative(&self, t: f64, _y: &[f64], dfdp: &mut [f64]) {
-        dfdp[0] = 0.0;
-        dfdp[1] = -self.force * t * (self.omega * t).sin();
-    }
-    fn period_derivative(&self) -> f64 {
-        -2.0 * PI / (self.omega * self.omega)
-    }
-}
+mod common;
+use common::{duffing, Duffing};
 
 fn dopri(rtol: f64) -> Result<Dopri5> {
     Ok(Dopri5::new(Tolerances::new(rtol, rtol * 1e-2)?))
@@ -220,15 +167,6 @@ fn continuation_of_hybrid_orbits_is_refused() -> Result<()> {
     let err = OrbitFamily::new(HybridFamily(osc), dopri(1e-8)?, 1, 0.0).unwrap_err();
     assert!(matches!(err, Error::Unsupported { .. }), "{err}");
     Ok(())
-}
-
-fn duffing(omega: f64) -> Duffing {
-    Duffing {
-        c: 0.05,
-        kappa: 0.1,
-        force: 0.18,
-        omega,
-    }
 }
 
 /// First-harmonic amplitude |Q1| of the orbit through `y0` at Ω.

@@ -37,7 +37,7 @@ mod dopri5;
 mod driver;
 pub(crate) mod linalg;
 mod rk4;
-mod rosenbrock;
+pub(crate) mod rosenbrock;
 
 pub use block_lu::{BlockTridiagonalLu, GROWTH_LIMIT};
 pub use dopri5::{Dopri5, DEFAULT_STIFF_LIMIT};

@@ -34,15 +34,15 @@ use crate::system::{BlockTridiagonal, OdeJacobian};
 // Coefficients of `rodas.f`, subroutine ROCOE, METH = 1 (Hairer & Wanner),
 // digit for digit (trailing zeros included, hence `excessive_precision`).
 /// Diagonal `γ` of the method.
-const GAMMA: f64 = 0.25;
+pub(crate) const GAMMA: f64 = 0.25;
 /// Nodes `α_i` (`C2, C3, C4` of `rodas.f`; the last two stages sit at `t₀ + h`).
-const ALPHA: [f64; 6] = [0.0, 0.386, 0.21, 0.63, 1.0, 1.0];
+pub(crate) const ALPHA: [f64; 6] = [0.0, 0.386, 0.21, 0.63, 1.0, 1.0];
 /// `γ_i = Σ_j γ_ij` multiplying `h ∂F/∂t` (`D1..D4`; zero for stages 5, 6).
-const GAMMA_I: [f64; 6] = [0.25, -0.1043, 0.1035, -0.3620000000000023e-1, 0.0, 0.0];
+pub(crate) const GAMMA_I: [f64; 6] = [0.25, -0.1043, 0.1035, -0.3620000000000023e-1, 0.0, 0.0];
 /// `a_ij` of the transformed form (`A21..A54`; row 6 is row 5 plus `k_5`).
 #[rustfmt::skip]
 #[allow(clippy::excessive_precision)]
-const A: [[f64; 5]; 6] = [
+pub(crate) const A: [[f64; 5]; 6] = [
     [0.0; 5],
     [0.1544000000000000e+1, 0.0, 0.0, 0.0, 0.0],
     [0.9466785280815826, 0.2557011698983284, 0.0, 0.0, 0.0],
@@ -53,7 +53,7 @@ const A: [[f64; 5]; 6] = [
 /// `c_ij` of the transformed form (`C21..C65`), multiplying `k_j / h`.
 #[rustfmt::skip]
 #[allow(clippy::excessive_precision)]
-const C: [[f64; 5]; 6] = [
+pub(crate) const C: [[f64; 5]; 6] = [
     [0.0; 5],
     [-0.5668800000000000e+1, 0.0, 0.0, 0.0, 0.0],
     [-0.2430093356833875e+1, -0.2063599157091915, 0.0, 0.0, 0.0],
@@ -65,7 +65,7 @@ const C: [[f64; 5]; 6] = [
 /// Dense output weights `d_ij` (`D21..D25`, `D31..D35`): `cont_{2,3} = Σ_{j≤5} d_ij k_j`.
 #[rustfmt::skip]
 #[allow(clippy::excessive_precision)]
-const DENSE: [[f64; 5]; 2] = [
+pub(crate) const DENSE: [[f64; 5]; 2] = [
     [0.1012623508344586e+2, -0.7487995877610167e+1, -0.3480091861555747e+2, -0.7992771707568823e+1,
         0.1025137723295662e+1],
     [-0.6762803392801253, 0.6087714651680015e+1, 0.1643084320892478e+2, 0.2476722511418386e+2,
@@ -166,6 +166,8 @@ pub struct Rodas4 {
     /// End of the last accepted step: how far a retake may reach.
     t_reach: f64,
     solver: LinearSolver,
+    /// Size of the last accepted step (the `h` its stages and factors used).
+    h_step: f64,
 }
 
 /// How [`Rodas4`] solves its linear systems `(I/(hγ) − J) k = r`.
@@ -230,6 +232,7 @@ impl Rodas4 {
             ready: false,
             t_reach: 0.0,
             solver: LinearSolver::Auto,
+            h_step: 0.0,
         }
     }
 
@@ -469,6 +472,25 @@ impl Rodas4 {
         self.t_reach = self.t_reach.max(self.t);
         self.f0_valid = false;
         self.stats.accepted += 1;
+        self.h_step = h;
+    }
+
+    /// The last accepted step, for linear equations integrated alongside it
+    /// with the same factors (the variational columns of
+    /// `periodic::Rodas4Variational`): `(t₀, h, y₀, k₁..k₆, δ)` with `δ` the
+    /// width of the forward difference of `∂F/∂t` the step used. Valid until
+    /// the next `step`, `retake` or `init`.
+    pub(crate) fn last_step(&self) -> (f64, f64, &[f64], &[Vec<f64>; 6], f64) {
+        (self.t_prev, self.h_step, &self.y_prev, &self.k, self.ft_dt)
+    }
+
+    /// Solves `E x = rhs` in place with the factors of the last accepted
+    /// step, `E = I/(hγ) − J(t₀, y₀)` (block or dense, as the step used).
+    pub(crate) fn solve_with_step_factors(&self, rhs: &mut [f64]) {
+        match (&self.block_lu, self.factored_blocks) {
+            (Some(blu), true) => blu.solve_in_place(rhs),
+            _ => self.lu.solve(rhs),
+        }
     }
 }
 

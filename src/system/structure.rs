@@ -226,6 +226,16 @@ impl BlockTridiagonal {
         &self.lower[i * b2..(i + 1) * b2]
     }
 
+    /// The three block arrays (diagonal, upper, lower; row-major blocks), for
+    /// entrywise combinations of matrices of one structure.
+    pub(crate) fn parts(&self) -> [&[f64]; 3] {
+        [&self.diag, &self.upper, &self.lower]
+    }
+    /// [`Self::parts`], mutably.
+    pub(crate) fn parts_mut(&mut self) -> [&mut [f64]; 3] {
+        [&mut self.diag, &mut self.upper, &mut self.lower]
+    }
+
     /// `out = A x`; lengths must be [`Self::dim`].
     pub fn mul_vec(&self, x: &[f64], out: &mut [f64]) -> Result<()> {
         let dim = self.dim();
