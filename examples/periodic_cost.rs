@@ -1,39 +1,59 @@
 //! Cost of a full monodromy matrix against one period of plain integration,
-//! on a cyclic chain of `N` blades with the smooth arctangent law (non-stiff:
-//! Dopri5 integrates both) under a 1-ND running wave of pulses.
+//! on a cyclic chain of `N` blades under a 1-ND running wave of pulses.
 //!
-//! The monodromy integrates the state with its `n = 2N` variational columns
-//! ([`stickslip::periodic::Variational`]); the issue's target is at most 25×
-//! one plain period for the 30-blade chain. Prints one JSON line per `N`:
-//! wall times (median of `--repeat` runs), right-hand-side evaluations,
-//! accepted steps and the ratio.
+//! * `--law arctangent` (default): the smooth arctangent law, 2 states per
+//!   blade, non-stiff. Old path: Dopri5 on [`stickslip::periodic::Variational`]
+//!   (error control over all columns); new path: [`Rodas4Variational`] (the
+//!   columns through each RODAS4 step with the step's own block LU). Both
+//!   against their own plain period, and the new one against Dopri5's.
+//! * `--law lugre`: the LuGre law (σ₀ = 10⁴, stiff), 3 states per blade
+//!   (the issue's 90 columns at N = 30): Rodas4 only (an explicit integrator
+//!   is held at the stability limit), new path against plain RODAS4.
+//!
+//! The issue's target is at most 25× one plain period for the 30-blade chain.
+//! Prints one JSON line per `N`: wall times (**minimum** of `--repeat`
+//! interleaved runs: the shared machine's load only ever adds time), accepted
+//! steps, the ratios, and the relative deviation of the new monodromy from the
+//! old one (arctangent) or from a tighter RODAS4 run (LuGre).
 //!
 //! ```text
 //! cargo run --release --example periodic_cost -- --n 6,12,30 --repeat 3
+//! cargo run --release --example periodic_cost -- --law lugre --n 6,12,30 --repeat 3
 //! ```
 
 use std::f64::consts::PI;
 use std::process::ExitCode;
 use std::time::Instant;
 
-use stickslip::integrate::{solve, Dopri5, Output, SolveOptions, Stepper, Tolerances};
-use stickslip::periodic::monodromy;
+use stickslip::friction::FrictionLaw;
+use stickslip::integrate::{solve, Dopri5, Output, Rodas4, SolveOptions, Stepper, Tolerances};
+use stickslip::periodic::{monodromy, Rodas4Variational};
 use stickslip::prelude::*;
 use stickslip::system::ChainParams;
 
-const USAGE: &str = "periodic_cost: monodromy vs plain period on a cyclic arctangent chain
+const USAGE: &str = "periodic_cost: monodromy vs plain period on a cyclic chain
 
-  --n N1,N2,...   chain sizes (default 6,12,30)
-  --repeat R      timing repetitions, median reported (default 3)
+  --n N1,N2,...          chain sizes (default 6,12,30)
+  --law arctangent|lugre friction law (default arctangent)
+  --repeat R             timing repetitions, minimum reported (default 3)
   --help";
 
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
+fn min(v: &[f64]) -> f64 {
+    v.iter().copied().fold(f64::INFINITY, f64::min)
 }
 
-fn run(n: usize, repeat: usize) -> stickslip::Result<String> {
-    let law = Arctangent::new(Stribeck::new(0.4, 0.3, 0.05, 2.0)?, 30.0)?;
+fn timed<T>(f: impl FnOnce() -> stickslip::Result<T>) -> stickslip::Result<(f64, T)> {
+    let s = Instant::now();
+    let v = f()?;
+    Ok((s.elapsed().as_secs_f64(), v))
+}
+
+fn run<L: FrictionLaw + Clone>(
+    law: L,
+    n: usize,
+    repeat: usize,
+    explicit: bool,
+) -> stickslip::Result<String> {
     let omega = 0.8;
     let wave = RampedHalfSine::running_wave(0.5, 0.0, omega, n, 1)?;
     let params = ChainParams {
@@ -46,57 +66,93 @@ fn run(n: usize, repeat: usize) -> stickslip::Result<String> {
     let t0 = 0.3;
     let tol = Tolerances::new(1e-8, 1e-10)?;
     // a state on the attractor: 60 periods from rest
-    let mut d = Dopri5::new(tol);
     let warm = solve(
         &chain,
-        &mut d,
+        &mut Rodas4::new(tol),
         &chain.rest_state(),
         (t0, t0 + 60.0 * t),
         &SolveOptions::new(Output::Final),
     )?;
     let y0 = warm.last_state().map(<[f64]>::to_vec).unwrap_or_default();
-    let (mut plain, mut full) = (Vec::new(), Vec::new());
-    let (mut plain_stats, mut full_stats) = (None, None);
+    let final_only = SolveOptions::new(Output::Final);
+    let (mut plain_d, mut full_d, mut plain_r, mut full_r) = (vec![], vec![], vec![], vec![]);
+    let (mut steps_d, mut steps_dm, mut steps_r) = (0, 0, 0);
+    let mut old = None;
+    let mut new = None;
     for _ in 0..repeat.max(1) {
-        let mut d = Dopri5::new(tol);
-        let s = Instant::now();
-        let tr = solve(
-            &chain,
-            &mut d,
-            &y0,
-            (t0, t0 + t),
-            &SolveOptions::new(Output::Final),
-        )?;
-        plain.push(s.elapsed().as_secs_f64());
-        plain_stats = Some(tr.stats);
-        let mut d = Dopri5::new(tol);
-        let s = Instant::now();
-        let fd = monodromy(&chain, &mut d, t0, &y0, t)?;
-        full.push(s.elapsed().as_secs_f64());
-        full_stats = Some(Stepper::stats(&d));
-        std::hint::black_box(fd);
+        if explicit {
+            let (s, tr) = timed(|| {
+                solve(
+                    &chain,
+                    &mut Dopri5::new(tol),
+                    &y0,
+                    (t0, t0 + t),
+                    &final_only,
+                )
+                .map_err(stickslip::Error::from)
+            })?;
+            plain_d.push(s);
+            steps_d = tr.stats.accepted;
+            let mut d = Dopri5::new(tol);
+            let (s, fd) = timed(|| monodromy(&chain, &mut d, t0, &y0, t))?;
+            full_d.push(s);
+            steps_dm = Stepper::stats(&d).accepted;
+            old = Some(fd.monodromy);
+        }
+        let (s, tr) = timed(|| {
+            solve(
+                &chain,
+                &mut Rodas4::new(tol),
+                &y0,
+                (t0, t0 + t),
+                &final_only,
+            )
+            .map_err(stickslip::Error::from)
+        })?;
+        plain_r.push(s);
+        steps_r = tr.stats.accepted;
+        let mut rv = Rodas4Variational::new(Rodas4::new(tol));
+        let (s, fr) = timed(|| monodromy(&chain, &mut rv, t0, &y0, t))?;
+        full_r.push(s);
+        new = Some(fr.monodromy);
     }
-    let (p, f) = (median(plain), median(full));
-    let (ps, fs) = (
-        plain_stats.unwrap_or_default(),
-        full_stats.unwrap_or_default(),
+    let new = new.unwrap_or_default();
+    // accuracy: against the old path, or a RODAS4 run 100× tighter
+    let reference = match old {
+        Some(m) => m,
+        None => {
+            let tight = Rodas4::new(Tolerances::new(1e-10, 1e-12)?);
+            monodromy(&chain, &mut Rodas4Variational::new(tight), t0, &y0, t)?.monodromy
+        }
+    };
+    let deviation = (&new - &reference).norm() / reference.norm();
+    let (pr, fr) = (min(&plain_r), min(&full_r));
+    let mut line = format!(
+        "{{\"example\": \"periodic_cost\", \"law\": \"{}\", \"blades\": {n}, \"state_dim\": {}, \
+         \"rodas_plain_s\": {pr:.6}, \"rodas_monodromy_s\": {fr:.6}, \"rodas_ratio\": {:.1}, \
+         \"rodas_steps\": {steps_r}, \"relative_deviation\": {deviation:.1e}",
+        if explicit { "arctangent" } else { "lugre" },
+        chain.dim(),
+        fr / pr,
     );
-    Ok(format!(
-        "{{\"example\": \"periodic_cost\", \"blades\": {n}, \"state_dim\": {}, \"plain_s\": {p:.6}, \
-         \"monodromy_s\": {f:.6}, \"ratio\": {:.1}, \"plain_steps\": {}, \"monodromy_steps\": {}, \
-         \"plain_rhs\": {}, \"monodromy_rhs\": {}}}",
-        2 * n,
-        f / p,
-        ps.accepted,
-        fs.accepted,
-        ps.rhs_evals,
-        fs.rhs_evals
-    ))
+    if explicit {
+        let (pd, fd) = (min(&plain_d), min(&full_d));
+        line += &format!(
+            ", \"dopri_plain_s\": {pd:.6}, \"dopri_monodromy_s\": {fd:.6}, \"dopri_ratio\": {:.1}, \
+             \"rodas_monodromy_over_dopri_plain\": {:.1}, \"old_over_new\": {:.2}, \
+             \"dopri_plain_steps\": {steps_d}, \"dopri_monodromy_steps\": {steps_dm}",
+            fd / pd,
+            fr / pd,
+            fd / fr
+        );
+    }
+    Ok(line + "}")
 }
 
 fn main() -> ExitCode {
     let mut sizes = vec![6usize, 12, 30];
     let mut repeat = 3usize;
+    let mut lugre = false;
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         match a.as_str() {
@@ -117,6 +173,14 @@ fn main() -> ExitCode {
                     return ExitCode::FAILURE;
                 }
             },
+            "--law" => match args.next().as_deref() {
+                Some("arctangent") => lugre = false,
+                Some("lugre") => lugre = true,
+                _ => {
+                    eprintln!("error: --law takes arctangent or lugre");
+                    return ExitCode::FAILURE;
+                }
+            },
             "--repeat" => match args.next().map(|v| v.parse::<usize>()) {
                 Some(Ok(r)) if (1..=100).contains(&r) => repeat = r,
                 _ => {
@@ -131,7 +195,19 @@ fn main() -> ExitCode {
         }
     }
     for n in sizes {
-        match run(n, repeat) {
+        let result = if lugre {
+            LuGre::new(
+                Stribeck::new(0.4, 0.3, 0.05, 2.0).expect("valid"),
+                1e4,
+                100.0,
+                0.0,
+            )
+            .and_then(|law| run(law, n, repeat, false))
+        } else {
+            Arctangent::new(Stribeck::new(0.4, 0.3, 0.05, 2.0).expect("valid"), 30.0)
+                .and_then(|law| run(law, n, repeat, true))
+        };
+        match result {
             Ok(line) => println!("{line}"),
             Err(e) => {
                 eprintln!("error: {e}");

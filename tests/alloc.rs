@@ -115,6 +115,35 @@ fn no_allocation_per_step_after_warm_up() -> Result<()> {
         a0, a1,
         "200-dof ROM: {a0} allocations in {s0} steps, {a1} in {s1} steps"
     );
+    // the variational columns through each Rodas4 step (periodic::Rodas4Variational):
+    // 90 columns of the 30-blade LuGre chain, block LU, no allocation per step
+    {
+        use stickslip::periodic::{Rodas4Variational, Variational};
+        let var = Variational::new(&run_time)?;
+        let d = run_time.dim();
+        let mut z0 = vec![0.0; d * (d + 1)];
+        for j in 0..d {
+            z0[d + j * d + j] = 1.0;
+        }
+        let mut rv = Rodas4Variational::new(Rodas4::new(tol));
+        rv.init(&var, 0.0, &z0, 1e3)?;
+        for _ in 0..50 {
+            rv.step(&var)?;
+        }
+        let region = Region::new(GLOBAL);
+        for _ in 0..300 {
+            rv.step(&var)?;
+        }
+        let change = region.change();
+        let n = change.allocations + change.reallocations;
+        assert!(rv.rodas().uses_block_solver());
+        assert_eq!(
+            n,
+            0,
+            "Rodas4Variational allocated {n} times up to t = {}",
+            rv.t()
+        );
+    }
     // Rodas4 with the dense LU (the model has no block structure)
     let mut rodas = Rodas4::new(tol);
     let (n, t) = allocations_while_stepping(&rom, &mut rodas, 5, 40)?;

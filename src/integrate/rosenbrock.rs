@@ -485,11 +485,16 @@ impl Rodas4 {
     }
 
     /// Solves `E x = rhs` in place with the factors of the last accepted
-    /// step, `E = I/(hγ) − J(t₀, y₀)` (block or dense, as the step used).
-    pub(crate) fn solve_with_step_factors(&self, rhs: &mut [f64]) {
+    /// step, `E = I/(hγ) − J(t₀, y₀)` (block or dense, as the step used), for
+    /// `rhs.len() / dim` right-hand sides stored one after the other.
+    pub(crate) fn solve_many_with_step_factors(&self, rhs: &mut [f64]) {
         match (&self.block_lu, self.factored_blocks) {
-            (Some(blu), true) => blu.solve_in_place(rhs),
-            _ => self.lu.solve(rhs),
+            (Some(blu), true) => blu.solve_many_in_place(rhs),
+            _ => {
+                for one in rhs.chunks_exact_mut(self.y.len().max(1)) {
+                    self.lu.solve(one);
+                }
+            }
         }
     }
 }

@@ -14,6 +14,9 @@ use crate::system::{BlockTridiagonal, OdeJacobian, OdeSystem};
 /// `14 n²` entries, 29 MB at `n = 512`.
 pub const MAX_DENSE_VARIATIONAL_DIM: usize = 512;
 
+/// Columns propagated together (their solves interleave).
+const CHUNK: usize = 8;
+
 /// A Jacobian-like matrix in the storage the system provides.
 #[derive(Debug, Clone)]
 enum Op {
@@ -331,8 +334,8 @@ impl Work {
             g: std::array::from_fn(|_| vec![0.0; if var.param.is_some() { n } else { 0 }]),
             fp0: vec![0.0; n],
             fp1: vec![0.0; n],
-            kk: std::array::from_fn(|_| vec![0.0; n]),
-            arg: vec![0.0; n],
+            kk: std::array::from_fn(|_| vec![0.0; n * CHUNK]),
+            arg: vec![0.0; n * CHUNK],
             ytmp: vec![0.0; n],
             cont: std::array::from_fn(|_| vec![0.0; n * cols]),
             jacobians: 0,
@@ -428,45 +431,56 @@ impl Work {
                 self.b_used[s] = used;
             }
         }
-        // the columns, one at a time: six stages each with the step's factors
+        // the columns, CHUNK at a time: six stages each, solved together with
+        // the step's factors
         let cols = var.columns();
         let inv_h = 1.0 / h;
-        for c in 0..cols {
-            let phi0 = &z_prev[n + c * n..n + (c + 1) * n];
-            let param_col = var.param.is_some() && c == n;
+        let mut c0 = 0;
+        while c0 < cols {
+            let w = CHUNK.min(cols - c0);
+            let len = w * n;
+            let phi0 = &z_prev[n + c0 * n..n + c0 * n + len];
+            let param_col = var.param.is_some() && c0 + w == cols;
             for s in 0..6 {
                 let (done, rest) = self.kk.split_at_mut(s);
-                let ks = &mut rest[0];
-                self.arg.copy_from_slice(phi0);
+                let ks = &mut rest[0][..len];
+                let arg = &mut self.arg[..len];
+                arg.copy_from_slice(phi0);
                 for (kj, &a) in done.iter().zip(&A[s]) {
-                    for (x, kv) in self.arg.iter_mut().zip(kj) {
+                    for (x, kv) in arg.iter_mut().zip(kj) {
                         *x += a * kv;
                     }
                 }
-                self.a[s].mul(&self.arg, ks, false);
+                for (col, (x, p)) in ks
+                    .chunks_exact_mut(n)
+                    .zip(arg.chunks_exact(n).zip(phi0.chunks_exact(n)))
+                {
+                    self.a[s].mul(x, col, false);
+                    if self.b_used[s] {
+                        self.b[s].mul(p, col, true);
+                    }
+                }
                 for (kj, &cc) in done.iter().zip(&C[s]) {
                     let cc = cc * inv_h;
                     for (kv, kjv) in ks.iter_mut().zip(kj) {
                         *kv += cc * kjv;
                     }
                 }
-                if self.b_used[s] {
-                    self.b[s].mul(phi0, ks, true);
-                }
                 if param_col {
-                    for (kv, g) in ks.iter_mut().zip(&self.g[s]) {
+                    let last = &mut ks[len - n..];
+                    for (kv, g) in last.iter_mut().zip(&self.g[s]) {
                         *kv += g;
                     }
                 }
-                rodas.solve_with_step_factors(ks);
+                rodas.solve_many_with_step_factors(ks);
             }
             // φ₁ = (argument of stage 6) + K₆; dense output from K₁..K₅
-            let out = &mut z[n + c * n..n + (c + 1) * n];
-            for ((o, a), k6) in out.iter_mut().zip(&self.arg).zip(&self.kk[5]) {
+            let out = &mut z[n + c0 * n..n + c0 * n + len];
+            for ((o, a), k6) in out.iter_mut().zip(&self.arg[..len]).zip(&self.kk[5]) {
                 *o = a + k6;
             }
             let [c2, c3] = &mut self.cont;
-            let (c2, c3) = (&mut c2[c * n..(c + 1) * n], &mut c3[c * n..(c + 1) * n]);
+            let (c2, c3) = (&mut c2[c0 * n..c0 * n + len], &mut c3[c0 * n..c0 * n + len]);
             c2.fill(0.0);
             c3.fill(0.0);
             for ((kj, &d2), &d3) in self.kk.iter().zip(&DENSE[0]).zip(&DENSE[1]) {
@@ -475,6 +489,7 @@ impl Work {
                     *b += d3 * kv;
                 }
             }
+            c0 += w;
         }
         if z[n..].iter().any(|v| !v.is_finite()) {
             return Err(Error::NonFinite { t: t0 + h });
