@@ -14,7 +14,7 @@
 //! Prints one JSON line per `N`: wall times (**minimum** of `--repeat`
 //! interleaved runs: the shared machine's load only ever adds time), accepted
 //! steps, the ratios, and the relative deviation of the new monodromy from the
-//! old one (arctangent) or from a tighter RODAS4 run (LuGre).
+//! old one (arctangent) or from a RODAS4 run 10× tighter (LuGre).
 //!
 //! ```text
 //! cargo run --release --example periodic_cost -- --n 6,12,30 --repeat 3
@@ -79,6 +79,7 @@ fn run<L: FrictionLaw + Clone>(
     let (mut steps_d, mut steps_dm, mut steps_r) = (0, 0, 0);
     let mut old = None;
     let mut new = None;
+    let (mut full_s, mut state_steps, mut steps_rm) = (vec![], None, 0);
     for _ in 0..repeat.max(1) {
         if explicit {
             let (s, tr) = timed(|| {
@@ -114,26 +115,36 @@ fn run<L: FrictionLaw + Clone>(
         let mut rv = Rodas4Variational::new(Rodas4::new(tol));
         let (s, fr) = timed(|| monodromy(&chain, &mut rv, t0, &y0, t))?;
         full_r.push(s);
+        steps_rm = Stepper::stats(&rv).accepted;
         new = Some(fr.monodromy);
+        let mut rs = Rodas4Variational::new(Rodas4::new(tol)).without_column_error_test();
+        let (s, fs) = timed(|| monodromy(&chain, &mut rs, t0, &y0, t))?;
+        full_s.push(s);
+        state_steps = Some(fs.monodromy);
     }
     let new = new.unwrap_or_default();
-    // accuracy: against the old path, or a RODAS4 run 100× tighter
+    // accuracy: against the old path, or a RODAS4 run 10× tighter
     let reference = match old {
         Some(m) => m,
         None => {
-            let tight = Rodas4::new(Tolerances::new(1e-10, 1e-12)?);
+            let tight = Rodas4::new(Tolerances::new(1e-9, 1e-11)?);
             monodromy(&chain, &mut Rodas4Variational::new(tight), t0, &y0, t)?.monodromy
         }
     };
     let deviation = (&new - &reference).norm() / reference.norm();
+    let deviation_s = (&state_steps.unwrap_or_default() - &reference).norm() / reference.norm();
+    let fs = min(&full_s);
     let (pr, fr) = (min(&plain_r), min(&full_r));
     let mut line = format!(
         "{{\"example\": \"periodic_cost\", \"law\": \"{}\", \"blades\": {n}, \"state_dim\": {}, \
          \"rodas_plain_s\": {pr:.6}, \"rodas_monodromy_s\": {fr:.6}, \"rodas_ratio\": {:.1}, \
-         \"rodas_steps\": {steps_r}, \"relative_deviation\": {deviation:.1e}",
+         \"rodas_steps\": {steps_r}, \"rodas_monodromy_steps\": {steps_rm}, \
+         \"relative_deviation\": {deviation:.1e}, \"state_steps_monodromy_s\": {fs:.6}, \
+         \"state_steps_ratio\": {:.1}, \"state_steps_deviation\": {deviation_s:.1e}",
         if explicit { "arctangent" } else { "lugre" },
         chain.dim(),
         fr / pr,
+        fs / pr,
     );
     if explicit {
         let (pd, fd) = (min(&plain_d), min(&full_d));

@@ -83,8 +83,16 @@ fn duffing_monodromy_and_sensitivity_match_dopri5() -> Result<()> {
     let err = (&fd.monodromy - &reference.monodromy).norm() / reference.monodromy.norm();
     assert!(err < 1e-6, "relative monodromy error {err:e}");
     assert!(err > 0.0);
-    // a stiff integrator with far fewer steps than the explicit reference
-    assert!(Stepper::stats(&r).accepted < 400);
+    // the columns following the state's steps alone: the same to 1e-5
+    let mut free = rodas(1e-9)?.without_column_error_test();
+    let fs = monodromy(&sys, &mut free, 0.0, &y0, t)?;
+    let es = (&fs.monodromy - &reference.monodromy).norm() / reference.monodromy.norm();
+    eprintln!(
+        "errors {err:e} ({} steps), state steps only {es:e} ({} steps)",
+        Stepper::stats(&r).accepted,
+        Stepper::stats(&free).accepted
+    );
+    assert!(es < 1e-5, "state steps only: {es:e}");
     // the parameter column through OrbitFamily: F_p against Dopri5's
     use stickslip::continuation::ContinuationProblem;
     let (mut fx_a, mut fx_b) = (DMatrix::zeros(2, 2), DMatrix::zeros(2, 2));

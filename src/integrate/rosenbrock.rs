@@ -484,6 +484,19 @@ impl Rodas4 {
         (self.t_prev, self.h_step, &self.y_prev, &self.k, self.ft_dt)
     }
 
+    /// Caps the proposed size of the next step at `h` (the columns' error
+    /// test of `periodic::Rodas4Variational`); no effect with fixed steps.
+    pub(crate) fn limit_next_step(&mut self, h: f64) {
+        if self.fixed.is_none() && h > 0.0 {
+            self.h = self.h.min(h);
+        }
+    }
+
+    /// The error tolerances, and whether the steps are fixed (no error control).
+    pub(crate) fn error_control(&self) -> Option<Tolerances> {
+        self.fixed.is_none().then_some(self.tol)
+    }
+
     /// Solves `E x = rhs` in place with the factors of the last accepted
     /// step, `E = I/(hγ) − J(t₀, y₀)` (block or dense, as the step used), for
     /// `rhs.len() / dim` right-hand sides stored one after the other.

@@ -14,6 +14,9 @@ use crate::system::{BlockTridiagonal, OdeJacobian, OdeSystem};
 /// `14 n²` entries, 29 MB at `n = 512`.
 pub const MAX_DENSE_VARIATIONAL_DIM: usize = 512;
 
+/// Most retakes of one step for the columns' error test.
+const MAX_RETAKES: usize = 8;
+
 /// Columns propagated together (their solves interleave).
 const CHUNK: usize = 8;
 
@@ -215,8 +218,15 @@ struct Work {
 /// measures 4.05, 4.02, 4.01 with `B_s` and 1.11, 1.03, 1.01 without, on the
 /// Duffing oscillator with fixed steps `T/16 … T/128`.
 ///
-/// **Error control** acts on the state only: the columns follow its steps
-/// (as in internal numerical differentiation). **Cost per step:** 11 extra
+/// **Error control.** The state's error test chooses the steps; the columns
+/// have their own test with the same tolerances on their embedded estimate
+/// `K₆` (the method is stiffly accurate), and a step too long for them is
+/// retaken shorter, `h ← h · clamp(0.9 err^(−1/4), 0.2, 0.9)`, at most 8
+/// times ([`Self::column_retakes`] counts them); the next step is capped at
+/// `h · clamp(0.9 err^(−1/4), 0.2, 6)` as for the state. Where the Jacobian jumps (the
+/// `|v|` of LuGre at zero relative velocity), the state's test alone lets the
+/// columns' error grow. Fixed steps have no test: then the columns are the
+/// derivative of the discrete map, as with [`Self::without_column_error_test`]. **Cost per step:** 11 extra
 /// Jacobian evaluations (the stages and the differences; `O(N)` each on a
 /// chain) and, per column, 12 structured products and 6 solves.
 ///
@@ -260,6 +270,10 @@ pub struct Rodas4Variational {
     z_prev: Vec<f64>,
     work: Work,
     ready: bool,
+    /// Steps shortened by the columns' error test.
+    retakes: usize,
+    /// Whether the columns have their own error test (default).
+    column_test: bool,
 }
 
 impl Rodas4Variational {
@@ -272,11 +286,40 @@ impl Rodas4Variational {
             z_prev: Vec::new(),
             work: Work::default(),
             ready: false,
+            retakes: 0,
+            column_test: true,
         }
     }
     /// The state integrator.
     pub fn rodas(&self) -> &Rodas4 {
         &self.rodas
+    }
+    /// Lets the columns follow the state's steps without their own error test
+    /// (cheaper: no retakes, and the columns are then the derivative of the
+    /// discrete step map; but where the Jacobian jumps, e.g. LuGre, their
+    /// error is not controlled).
+    ///
+    /// ```
+    /// use stickslip::integrate::{Rodas4, Tolerances};
+    /// use stickslip::periodic::Rodas4Variational;
+    /// let r = Rodas4Variational::new(Rodas4::new(Tolerances::new(1e-8, 1e-10)?));
+    /// assert!(r.has_column_error_test());
+    /// assert!(!r.without_column_error_test().has_column_error_test());
+    /// # Ok::<(), stickslip::Error>(())
+    /// ```
+    pub fn without_column_error_test(self) -> Self {
+        Self {
+            column_test: false,
+            ..self
+        }
+    }
+    /// Whether the columns have their own error test.
+    pub fn has_column_error_test(&self) -> bool {
+        self.column_test
+    }
+    /// Steps the columns' error test has shortened since `init`.
+    pub fn column_retakes(&self) -> usize {
+        self.retakes
     }
     #[cfg(test)]
     fn without_coupling(self) -> Self {
@@ -351,7 +394,7 @@ impl Work {
         coupling: bool,
         z_prev: &[f64],
         z: &mut [f64],
-    ) -> Result<()> {
+    ) -> Result<f64> {
         let sys = var.sys;
         let n = var.n;
         let (t0, h, y0, k, delta) = rodas.last_step();
@@ -391,10 +434,10 @@ impl Work {
                 self.jacobians += 1;
                 if let Some(f) = var.param {
                     f(sys, t0 + delta, y0, &mut self.fp1);
-                    for s in 0..6 {
-                        let c = h * GAMMA_I[s] / delta;
+                    for (gs, &gamma) in self.g.iter_mut().zip(&GAMMA_I) {
+                        let c = h * gamma / delta;
                         if c != 0.0 {
-                            for ((g, a), b) in self.g[s].iter_mut().zip(&self.fp1).zip(&self.fp0) {
+                            for ((g, a), b) in gs.iter_mut().zip(&self.fp1).zip(&self.fp0) {
                                 *g += c * (a - b);
                             }
                         }
@@ -435,6 +478,8 @@ impl Work {
         // the step's factors
         let cols = var.columns();
         let inv_h = 1.0 / h;
+        let tol = rodas.error_control();
+        let mut err_sum = 0.0;
         let mut c0 = 0;
         while c0 < cols {
             let w = CHUNK.min(cols - c0);
@@ -474,10 +519,20 @@ impl Work {
                 }
                 rodas.solve_many_with_step_factors(ks);
             }
-            // φ₁ = (argument of stage 6) + K₆; dense output from K₁..K₅
+            // φ₁ = (argument of stage 6) + K₆; dense output from K₁..K₅;
+            // K₆ is the columns' error estimate (stiffly accurate method)
             let out = &mut z[n + c0 * n..n + c0 * n + len];
-            for ((o, a), k6) in out.iter_mut().zip(&self.arg[..len]).zip(&self.kk[5]) {
+            for (((o, a), k6), p) in out
+                .iter_mut()
+                .zip(&self.arg[..len])
+                .zip(&self.kk[5])
+                .zip(phi0)
+            {
                 *o = a + k6;
+                if let Some(tol) = tol {
+                    let e = k6 / (tol.atol + tol.rtol * o.abs().max(p.abs()));
+                    err_sum += e * e;
+                }
             }
             let [c2, c3] = &mut self.cont;
             let (c2, c3) = (&mut c2[c0 * n..c0 * n + len], &mut c3[c0 * n..c0 * n + len]);
@@ -494,7 +549,7 @@ impl Work {
         if z[n..].iter().any(|v| !v.is_finite()) {
             return Err(Error::NonFinite { t: t0 + h });
         }
-        Ok(())
+        Ok((err_sum / (cols * n).max(1) as f64).sqrt())
     }
 }
 
@@ -520,6 +575,7 @@ impl<'a, S: OdeJacobian + ?Sized> Integrator<Variational<'a, S>> for Rodas4Varia
         self.work = Work::new(var, t0, &z0[..n])?;
         self.z = z0.to_vec();
         self.z_prev = z0.to_vec();
+        self.retakes = 0;
         self.ready = true;
         Ok(())
     }
@@ -530,8 +586,35 @@ impl<'a, S: OdeJacobian + ?Sized> Integrator<Variational<'a, S>> for Rodas4Varia
         Integrator::<S>::step(&mut self.rodas, var.sys)?;
         if Stepper::stats(&self.rodas).accepted != before {
             self.z_prev.copy_from_slice(&self.z);
-            self.work
-                .propagate(&self.rodas, var, self.coupling, &self.z_prev, &mut self.z)?;
+            // the columns' own error test: a step too long for them is
+            // retaken shorter (at most MAX_RETAKES times)
+            for tries in 0.. {
+                let err = self.work.propagate(
+                    &self.rodas,
+                    var,
+                    self.coupling,
+                    &self.z_prev,
+                    &mut self.z,
+                )?;
+                let (tp, tn) = (self.rodas.t_prev(), self.rodas.t());
+                if !self.column_test {
+                    break;
+                }
+                if err <= 1.0 || tries == MAX_RETAKES {
+                    // the next step as the columns' estimate allows (as rodas.f)
+                    let fac = if err == 0.0 {
+                        6.0
+                    } else {
+                        (0.9 * err.powf(-0.25)).clamp(0.2, 6.0)
+                    };
+                    let fac = if tries > 0 { fac.min(1.0) } else { fac };
+                    self.rodas.limit_next_step(fac * (tn - tp));
+                    break;
+                }
+                let fac = (0.9 * err.powf(-0.25)).clamp(0.2, 0.9);
+                Integrator::<S>::retake(&mut self.rodas, var.sys, tp + fac * (tn - tp))?;
+                self.retakes += 1;
+            }
         }
         let n = var.n;
         self.z[..n].copy_from_slice(self.rodas.state());
@@ -541,6 +624,7 @@ impl<'a, S: OdeJacobian + ?Sized> Integrator<Variational<'a, S>> for Rodas4Varia
     fn retake(&mut self, var: &Variational<'a, S>, t_end: f64) -> Result<()> {
         self.check("retake", var)?;
         Integrator::<S>::retake(&mut self.rodas, var.sys, t_end)?;
+        // a retake shortens the step: no error test (as for the state)
         self.work
             .propagate(&self.rodas, var, self.coupling, &self.z_prev, &mut self.z)?;
         let n = var.n;

@@ -23,9 +23,9 @@
 //! block-cyclic-tridiagonal Jacobian of a chain (blocks of size `b`, used
 //! automatically through [`OdeJacobian::block_jacobian`]). An explicit
 //! integrator then pays about `n` plain integrations per monodromy (the
-//! example `periodic_cost` measures it); stiff chains (LuGre) need the
-//! variational columns solved with each implicit step's factorisation, which
-//! is left for later.
+//! example `periodic_cost` measures it). For stiff chains (LuGre)
+//! [`Rodas4Variational`] solves the columns with each implicit step's own
+//! factorisation (block LU on chains).
 //!
 //! **Newton with damping** ([`shoot`]): `(M − I) Δ = −R`, `y₀ ← y₀ + λΔ`
 //! with `λ = 1, ½, ¼, …` (at most 30 halvings) until `‖R‖_∞` decreases
