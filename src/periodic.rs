@@ -1222,3 +1222,10 @@ where
         Ok(Some(self.floquet(x, p)?.is_stable()))
     }
 }
+
+// ---------------------------------------------------------------------------
+// Discrete rotating waves (reduced shooting of the cyclically symmetric orbit
+// of a tuned chain under a running wave): src/periodic_symmetry.rs.
+#[path = "periodic_symmetry.rs"]
+mod symmetry;
+pub use symmetry::{shoot_rotating_wave, RotatingWave, SymmetricOrbit};
