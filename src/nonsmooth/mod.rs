@@ -95,10 +95,11 @@
 
 mod moreau;
 mod relay;
+mod ring;
 
 pub use moreau::{
-    EnergyAudit, MoreauJean, MoreauJeanFailure, MoreauJeanRun, MoreauJeanSettings, RunStats,
-    Uniqueness,
+    DelassusForm, EnergyAudit, MoreauJean, MoreauJeanFailure, MoreauJeanRun, MoreauJeanSettings,
+    RunStats, Uniqueness, BANDED_FROM,
 };
 pub use relay::{solve_relay, OneStepReport};
 

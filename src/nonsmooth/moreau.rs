@@ -4,7 +4,8 @@ use std::fmt;
 
 use nalgebra::{DMatrix, DVector};
 
-use super::relay::{Caps, OneStepReport, RelaySolver, STICK};
+use super::relay::{Caps, Delassus, DenseDelassus, OneStepReport, RelaySolver, STICK};
+use super::ring::Ring;
 use super::SetValuedLaw;
 use crate::error::{finite, positive, Error, Result};
 use crate::excitation::Excitation;
@@ -43,6 +44,7 @@ pub struct MoreauJeanSettings {
     max_steps: usize,
     record_every: usize,
     allow_non_unique: bool,
+    delassus: DelassusForm,
 }
 
 impl MoreauJeanSettings {
@@ -61,6 +63,7 @@ impl MoreauJeanSettings {
             max_steps: 10_000_000,
             record_every: 1,
             allow_non_unique: false,
+            delassus: DelassusForm::Auto,
         })
     }
     /// The θ of (MJ-1), `½ ≤ θ ≤ 1` (`θ < ½` is unstable on the smooth part).
@@ -122,6 +125,13 @@ impl MoreauJeanSettings {
             ..self
         }
     }
+    /// How the Delassus operator is held ([`DelassusForm`]; default `Auto`).
+    pub fn delassus(self, form: DelassusForm) -> Self {
+        Self {
+            delassus: form,
+            ..self
+        }
+    }
     /// The step `h`.
     pub fn h(&self) -> f64 {
         self.h
@@ -130,6 +140,39 @@ impl MoreauJeanSettings {
     pub fn theta_value(&self) -> f64 {
         self.theta
     }
+}
+
+/// Dofs from which [`DelassusForm::Auto`] takes the banded path.
+pub const BANDED_FROM: usize = 8;
+
+/// How [`MoreauJean`] holds the Delassus operator `G = H W⁻¹ Hᵀ` (MJ-5).
+///
+/// *Dense*: `W⁻¹Hᵀ` and `G` formed once, a step costs `O(n² + m²)` plus
+/// `O(m³)` per Newton iteration of the one-step problem. *Banded* (a chain or
+/// ring: `W` symmetric and (cyclic-)tridiagonal, every contact between
+/// neighbouring dofs, at most 3 contacts per dof): `G` is never formed;
+/// `u = u_free − G P` is one `O(N)` block-tridiagonal solve, and a Newton
+/// iteration solves the saddle-point system (MJ-9) of the fixed mode set,
+/// ordered per dof, which is block-(cyclic-)tridiagonal with blocks of one
+/// dof and its contacts — `O(N)` per step in all. The set-up (`G_jj` and the
+/// uniqueness bound MJ-8) is `O(N²)` once; the Gauss–Seidel fallback costs
+/// `O(N²)` per sweep on the banded path.
+///
+/// ```
+/// use stickslip::nonsmooth::{DelassusForm, MoreauJeanSettings};
+/// let s = MoreauJeanSettings::new(1e-3)?.delassus(DelassusForm::Dense);
+/// # let _ = s;
+/// # Ok::<(), stickslip::Error>(())
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum DelassusForm {
+    /// Banded if the structure is banded and has at least [`BANDED_FROM`] dofs, else dense.
+    #[default]
+    Auto,
+    /// Always dense.
+    Dense,
+    /// Banded, or an error from [`MoreauJean::new`] if the structure is not.
+    Banded,
 }
 
 /// The uniqueness condition (MJ-8) of the one-step problem at this `h`.
@@ -173,11 +216,11 @@ pub struct MoreauJean<'s, L, E> {
     settings: MoreauJeanSettings,
     n: usize,
     m: usize,
-    lu: DenseLu,
-    /// `W⁻¹ Hᵀ`, `n × m`.
-    winv_ht: DMatrix<f64>,
-    /// Delassus operator `G = H W⁻¹ Hᵀ`, `m × m`.
-    g: DMatrix<f64>,
+    form: Form,
+    /// Nonzeros `(i, k, K_ik)` of `K`.
+    k_sp: Vec<(usize, usize, f64)>,
+    /// Nonzeros of `C`.
+    c_sp: Vec<(usize, usize, f64)>,
     /// `h N_j`.
     b: Vec<f64>,
     v_s: Vec<f64>,
@@ -222,45 +265,85 @@ impl<'s, L: SetValuedLaw, E: Excitation> MoreauJean<'s, L, E> {
             }
         }
         let (mm, cm, km) = (sys.mass(), sys.damping(), sys.stiffness());
-        let mut lu = DenseLu::new(n);
         let singular = Error::SingularMatrix { t: 0.0, h };
-        lu.factor_with(|i, k| mm[(i, k)] + h * th * cm[(i, k)] + h * h * th * th * km[(i, k)])
-            .map_err(|()| singular.clone())?;
-        let mut winv_ht = DMatrix::<f64>::zeros(n, m);
-        let mut col = vec![0.0; n];
-        for (j, c) in contacts.iter().enumerate() {
-            col.fill(0.0);
-            for &(d, w) in c.direction() {
-                col[d] += w;
+        let wmat = DMatrix::from_fn(n, n, |i, k| {
+            mm[(i, k)] + h * th * cm[(i, k)] + h * h * th * th * km[(i, k)]
+        });
+        let banded = match settings.delassus {
+            DelassusForm::Dense => None,
+            DelassusForm::Auto if n < BANDED_FROM => None,
+            DelassusForm::Auto | DelassusForm::Banded => {
+                let directions: Vec<Vec<(usize, f64)>> =
+                    contacts.iter().map(|c| c.direction().to_vec()).collect();
+                Ring::detect(&wmat, &directions)
             }
-            lu.solve(&mut col);
-            for i in 0..n {
-                winv_ht[(i, j)] = col[i];
-            }
-        }
-        let mut g = DMatrix::<f64>::zeros(m, m);
-        for (i, c) in contacts.iter().enumerate() {
-            for j in 0..m {
-                g[(i, j)] = c
-                    .direction()
-                    .iter()
-                    .map(|&(d, w)| w * winv_ht[(d, j)])
-                    .sum();
-            }
-        }
-        // W⁻¹ decays geometrically along a chain or ring: drop what lies below
-        // the resolution of the largest entry, before it reaches the subnormal
-        // range (a hundredfold slower arithmetic in every step)
-        for a in [&mut winv_ht, &mut g] {
-            let big = a.iter().fold(0.0f64, |x, v| x.max(v.abs()));
-            a.iter_mut().for_each(|v| {
-                if v.abs() < 1e-18 * big {
-                    *v = 0.0;
-                }
+        };
+        if banded.is_none() && settings.delassus == DelassusForm::Banded {
+            return Err(Error::Unsupported {
+                what: "a banded Delassus operator for this structure",
+                reason: "W must be symmetric and (cyclic-)tridiagonal, every contact between neighbouring dofs, at most 3 contacts per dof, and its block elimination stable",
             });
         }
+        let data = || {
+            contacts.iter().map(|c| {
+                (
+                    c.normal_load() * c.law().kinetic_slope_bound(),
+                    c.law().kinetic(0.0).0 < c.law().static_coefficient(),
+                )
+            })
+        };
+        let (form, uniqueness) = if let Some(mut ring) = banded {
+            let u = uniqueness_banded(&mut ring, h, data());
+            (Form::Banded(Box::new(ring)), u)
+        } else {
+            let mut lu = DenseLu::new(n);
+            lu.factor_with(|i, k| wmat[(i, k)])
+                .map_err(|()| singular.clone())?;
+            let mut winv_ht = DMatrix::<f64>::zeros(n, m);
+            let mut col = vec![0.0; n];
+            for (j, c) in contacts.iter().enumerate() {
+                col.fill(0.0);
+                for &(d, w) in c.direction() {
+                    col[d] += w;
+                }
+                lu.solve(&mut col);
+                for i in 0..n {
+                    winv_ht[(i, j)] = col[i];
+                }
+            }
+            let mut g = DMatrix::<f64>::zeros(m, m);
+            for (i, c) in contacts.iter().enumerate() {
+                for j in 0..m {
+                    g[(i, j)] = c
+                        .direction()
+                        .iter()
+                        .map(|&(d, w)| w * winv_ht[(d, j)])
+                        .sum();
+                }
+            }
+            // W⁻¹ decays geometrically along a chain or ring: drop what lies below
+            // the resolution of the largest entry, before it reaches the subnormal
+            // range (a hundredfold slower arithmetic in every step)
+            for a in [&mut winv_ht, &mut g] {
+                let big = a.iter().fold(0.0f64, |x, v| x.max(v.abs()));
+                a.iter_mut().for_each(|v| {
+                    if v.abs() < 1e-18 * big {
+                        *v = 0.0;
+                    }
+                });
+            }
+            let u = uniqueness(&g, h, data());
+            (
+                Form::Dense {
+                    lu,
+                    winv_ht,
+                    del: DenseDelassus::new(g),
+                },
+                u,
+            )
+        };
         for j in 0..m {
-            let gjj = g[(j, j)];
+            let gjj = form.diag(j);
             if !(gjj > 0.0 && gjj.is_finite()) {
                 return Err(Error::InvalidParameter {
                     name: "G_jj",
@@ -271,16 +354,6 @@ impl<'s, L: SetValuedLaw, E: Excitation> MoreauJean<'s, L, E> {
         }
         let b: Vec<f64> = contacts.iter().map(|c| h * c.normal_load()).collect();
         let v_s = contacts.iter().map(|c| c.surface_velocity()).collect();
-        let uniqueness = uniqueness(
-            &g,
-            h,
-            contacts.iter().map(|c| {
-                (
-                    c.normal_load() * c.law().kinetic_slope_bound(),
-                    c.law().kinetic(0.0).0 < c.law().static_coefficient(),
-                )
-            }),
-        );
         if !uniqueness.unique() && !settings.allow_non_unique {
             return Err(Error::InvalidParameter {
                 name: "h",
@@ -293,9 +366,9 @@ impl<'s, L: SetValuedLaw, E: Excitation> MoreauJean<'s, L, E> {
             settings,
             n,
             m,
-            lu,
-            winv_ht,
-            g,
+            form,
+            k_sp: nonzeros(km),
+            c_sp: nonzeros(cm),
             b,
             v_s,
             uniqueness,
@@ -307,9 +380,18 @@ impl<'s, L: SetValuedLaw, E: Excitation> MoreauJean<'s, L, E> {
     pub fn uniqueness(&self) -> Uniqueness {
         self.uniqueness
     }
-    /// The Delassus operator `G = H W⁻¹ Hᵀ` (MJ-5).
-    pub fn delassus(&self) -> &DMatrix<f64> {
-        &self.g
+    /// The Delassus operator `G = H W⁻¹ Hᵀ` (MJ-5), if it is stored: `None`
+    /// on the banded path, which applies `G` in `O(N)` without forming it
+    /// ([`Self::is_banded`]).
+    pub fn delassus(&self) -> Option<&DMatrix<f64>> {
+        match &self.form {
+            Form::Dense { del, .. } => Some(&del.g),
+            Form::Banded(_) => None,
+        }
+    }
+    /// Whether the `O(N)` banded path is used ([`DelassusForm`]).
+    pub fn is_banded(&self) -> bool {
+        matches!(self.form, Form::Banded(_))
     }
     /// The settings.
     pub fn settings(&self) -> &MoreauJeanSettings {
@@ -378,7 +460,6 @@ impl<'s, L: SetValuedLaw, E: Excitation> MoreauJean<'s, L, E> {
         let mut run = MoreauJeanRun::empty(n, m, h, th);
         run.reserve(samples);
         let sys = self.sys;
-        let (cm, km) = (sys.damping(), sys.stiffness());
         let contacts = sys.contact_elements();
         let laws: Vec<&L> = contacts.iter().map(|c| c.law()).collect();
         let caps = Caps {
@@ -393,6 +474,7 @@ impl<'s, L: SetValuedLaw, E: Excitation> MoreauJean<'s, L, E> {
         let mut x = DVector::zeros(n);
         let mut tmp = DVector::zeros(n);
         let mut rhs = vec![0.0; n];
+        let mut yv = vec![0.0; n];
         let mut f0 = vec![0.0; n];
         let mut f1 = vec![0.0; n];
         let mut p = DVector::zeros(m);
@@ -454,12 +536,13 @@ impl<'s, L: SetValuedLaw, E: Excitation> MoreauJean<'s, L, E> {
             // (MJ-4): free velocity
             tmp.copy_from(&q);
             tmp.axpy(h * th, &v, 1.0);
-            x.gemv(1.0, km, &tmp, 0.0);
-            x.gemv(1.0, cm, &v, 1.0);
+            x.fill(0.0);
+            sp_mul_add(&self.k_sp, &tmp, &mut x);
+            sp_mul_add(&self.c_sp, &v, &mut x);
             for i in 0..n {
                 rhs[i] = h * ((1.0 - th) * f0[i] + th * f1[i] - x[i]);
             }
-            self.lu.solve(&mut rhs);
+            self.form.solve_w(&mut rhs);
             for i in 0..n {
                 x[i] = v[i] + rhs[i];
             }
@@ -471,16 +554,28 @@ impl<'s, L: SetValuedLaw, E: Excitation> MoreauJean<'s, L, E> {
                 p_k.copy_from_slice(p.as_slice());
             }
             // (MJ-5)–(MJ-6): the one-step problem, warm-started
-            let rep = self.solver.solve(
-                &self.g,
-                &u_free,
-                &self.b,
-                &laws,
-                &caps,
-                p.as_mut_slice(),
-                &mut mode,
-                &mut u_new,
-            );
+            let rep = match &mut self.form {
+                Form::Dense { del, .. } => self.solver.solve(
+                    del,
+                    &u_free,
+                    &self.b,
+                    &laws,
+                    &caps,
+                    p.as_mut_slice(),
+                    &mut mode,
+                    &mut u_new,
+                ),
+                Form::Banded(ring) => self.solver.solve(
+                    ring.as_mut(),
+                    &u_free,
+                    &self.b,
+                    &laws,
+                    &caps,
+                    p.as_mut_slice(),
+                    &mut mode,
+                    &mut u_new,
+                ),
+            };
             run.stats.add(&rep);
             if rep.residual.is_nan() || rep.residual > s.tol {
                 return Err(fail(
@@ -494,7 +589,15 @@ impl<'s, L: SetValuedLaw, E: Excitation> MoreauJean<'s, L, E> {
                 ));
             }
             v_new.copy_from(&x);
-            v_new.gemv(-1.0, &self.winv_ht, &p, 1.0);
+            match &self.form {
+                Form::Dense { winv_ht, .. } => v_new.gemv(-1.0, winv_ht, &p, 1.0),
+                Form::Banded(ring) => {
+                    ring.winv_ht(p.as_slice(), &mut yv);
+                    for i in 0..n {
+                        v_new[i] -= yv[i];
+                    }
+                }
+            }
             // (MJ-2)
             for i in 0..n {
                 q[i] += h * ((1.0 - th) * v[i] + th * v_new[i]);
@@ -509,7 +612,8 @@ impl<'s, L: SetValuedLaw, E: Excitation> MoreauJean<'s, L, E> {
                 input += h * ((1.0 - th) * f0[i] + th * f1[i]) * vm;
                 tmp[i] = (1.0 - th) * v[i] + th * v_new[i];
             }
-            x.gemv(1.0, cm, &tmp, 0.0);
+            x.fill(0.0);
+            sp_mul_add(&self.c_sp, &tmp, &mut x);
             let mut visc = 0.0;
             for i in 0..n {
                 visc += h * 0.5 * (v[i] + v_new[i]) * x[i];
@@ -543,6 +647,109 @@ impl<'s, L: SetValuedLaw, E: Excitation> MoreauJean<'s, L, E> {
         run.audit.final_energy = energy(sys, &q, &v, &mut tmp);
         run.end = t0 + steps as f64 * h;
         Ok(run)
+    }
+}
+
+/// How the Delassus operator is held (MJ-5): dense, or applied in `O(N)` on
+/// a banded structure without forming it.
+enum Form {
+    Dense {
+        lu: DenseLu,
+        /// `W⁻¹ Hᵀ`, `n × m`.
+        winv_ht: DMatrix<f64>,
+        /// `G = H W⁻¹ Hᵀ`, `m × m`.
+        del: DenseDelassus,
+    },
+    Banded(Box<Ring>),
+}
+
+impl fmt::Debug for Form {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Form::Dense { .. } => f.write_str("Dense"),
+            Form::Banded(r) => write!(f, "Banded({} dofs)", r.dofs()),
+        }
+    }
+}
+
+impl Form {
+    fn diag(&self, j: usize) -> f64 {
+        match self {
+            Form::Dense { del, .. } => del.diag(j),
+            Form::Banded(r) => r.diag(j),
+        }
+    }
+    fn solve_w(&self, rhs: &mut [f64]) {
+        match self {
+            Form::Dense { lu, .. } => lu.solve(rhs),
+            Form::Banded(r) => r.solve_w(rhs),
+        }
+    }
+}
+
+/// Nonzeros `(i, k, a_ik)` of `a`.
+fn nonzeros(a: &DMatrix<f64>) -> Vec<(usize, usize, f64)> {
+    let mut out = Vec::new();
+    for k in 0..a.ncols() {
+        for i in 0..a.nrows() {
+            if a[(i, k)] != 0.0 {
+                out.push((i, k, a[(i, k)]));
+            }
+        }
+    }
+    out
+}
+
+/// `y += A x` for `A` given by its nonzeros.
+#[inline]
+fn sp_mul_add(a: &[(usize, usize, f64)], x: &DVector<f64>, y: &mut DVector<f64>) {
+    for &(i, k, v) in a {
+        y[i] += v * x[k];
+    }
+}
+
+/// (MJ-8) on the banded path: `G` column by column (`O(N)` each, `O(N²)` in
+/// all), exact up to 256 contacts, the Gershgorin bound above (`G` is
+/// symmetric there: `W` is).
+fn uniqueness_banded(
+    ring: &mut Ring,
+    h: f64,
+    data: impl Iterator<Item = (f64, bool)>,
+) -> Uniqueness {
+    let (d, drops): (Vec<f64>, Vec<bool>) = data.unzip();
+    let m = d.len();
+    let mut col = vec![0.0; m];
+    if m <= EXACT_GAMMA_UP_TO {
+        let mut g = DMatrix::<f64>::zeros(m, m);
+        for j in 0..m {
+            ring.column(j, &mut col);
+            g.column_mut(j).copy_from_slice(&col);
+        }
+        return uniqueness(&g, h, d.into_iter().zip(drops));
+    }
+    let kinetic_drop = drops.iter().any(|&x| x);
+    let diagonal = (0..m).map(|j| h * d[j] * ring.diag(j)).fold(0.0, f64::max);
+    if d.iter().all(|&x| x == 0.0) {
+        return Uniqueness {
+            gamma: 0.0,
+            diagonal: 0.0,
+            exact: true,
+            kinetic_drop,
+        };
+    }
+    let mut gersh: f64 = 0.0;
+    for k in 0..m {
+        ring.column(k, &mut col);
+        let sum: f64 = (0..m)
+            .map(|i| h * (d[i] * d[k]).sqrt() * col[i].abs())
+            .sum();
+        gersh = gersh.max(sum);
+    }
+    Uniqueness {
+        gamma: gersh.max(diagonal),
+        diagonal,
+        exact: false,
+        kinetic_drop,
     }
 }
 

@@ -74,13 +74,88 @@ pub struct OneStepReport {
     pub stuck: usize,
 }
 
+/// The Delassus operator `G` as the one-step solver uses it: dense
+/// ([`DenseDelassus`]) or applied in `O(N)` on a banded structure
+/// ([`Ring`](super::ring::Ring)).
+pub(crate) trait Delassus {
+    /// `G_ii`.
+    fn diag(&self, i: usize) -> f64;
+    /// `u = u_free − G p`.
+    fn velocities(&mut self, u_free: &[f64], p: &[f64], u: &mut [f64]);
+    /// Solves `(diag(α) G + diag(β)) x = rhs` in place; `false` if singular.
+    fn solve_rows(&mut self, alpha: &[f64], beta: &[f64], rhs: &mut [f64]) -> bool;
+    /// `Σ_{k≠i} G_ik p_k`.
+    fn offdiag_dot(&mut self, i: usize, p: &[f64]) -> f64;
+}
+
+/// A dense Delassus operator with its Newton workspace.
+#[derive(Debug, Clone)]
+pub(crate) struct DenseDelassus {
+    pub(crate) g: DMatrix<f64>,
+    lu: DenseLu,
+    jac: Vec<f64>,
+}
+
+impl DenseDelassus {
+    pub(crate) fn new(g: DMatrix<f64>) -> Self {
+        let m = g.nrows();
+        Self {
+            g,
+            lu: DenseLu::new(m),
+            jac: vec![0.0; m * m],
+        }
+    }
+}
+
+impl Delassus for DenseDelassus {
+    #[inline]
+    fn diag(&self, i: usize) -> f64 {
+        self.g[(i, i)]
+    }
+    fn velocities(&mut self, u_free: &[f64], p: &[f64], u: &mut [f64]) {
+        let m = u.len();
+        for i in 0..m {
+            let mut acc = u_free[i];
+            for k in 0..m {
+                acc -= self.g[(i, k)] * p[k];
+            }
+            u[i] = acc;
+        }
+    }
+    fn solve_rows(&mut self, alpha: &[f64], beta: &[f64], rhs: &mut [f64]) -> bool {
+        let m = rhs.len();
+        // column-major
+        for i in 0..m {
+            for k in 0..m {
+                self.jac[k * m + i] = alpha[i] * self.g[(i, k)];
+            }
+            self.jac[i * m + i] += beta[i];
+        }
+        let jac = &self.jac;
+        if self.lu.factor_with(|r, c| jac[c * m + r]).is_err() {
+            return false;
+        }
+        self.lu.solve(rhs);
+        true
+    }
+    fn offdiag_dot(&mut self, i: usize, p: &[f64]) -> f64 {
+        let mut acc = 0.0;
+        for (k, &pk) in p.iter().enumerate() {
+            if k != i {
+                acc += self.g[(i, k)] * pk;
+            }
+        }
+        acc
+    }
+}
+
 /// Workspace of the one-step solver: every buffer sized once (no allocation
 /// per step).
 #[derive(Debug, Clone)]
 pub(crate) struct RelaySolver {
     m: usize,
-    lu: DenseLu,
-    jac: Vec<f64>,
+    alpha: Vec<f64>,
+    beta: Vec<f64>,
     res: Vec<f64>,
     u: Vec<f64>,
     p_save: Vec<f64>,
@@ -91,8 +166,8 @@ impl RelaySolver {
     pub(crate) fn new(m: usize) -> Self {
         Self {
             m,
-            lu: DenseLu::new(m),
-            jac: vec![0.0; m * m],
+            alpha: vec![0.0; m],
+            beta: vec![0.0; m],
             res: vec![0.0; m],
             u: vec![0.0; m],
             p_save: vec![0.0; m],
@@ -100,23 +175,12 @@ impl RelaySolver {
         }
     }
 
-    /// `u = u_free − G P`.
-    fn velocities(&mut self, g: &DMatrix<f64>, u_free: &[f64], p: &[f64]) {
-        for i in 0..self.m {
-            let mut acc = u_free[i];
-            for k in 0..self.m {
-                acc -= g[(i, k)] * p[k];
-            }
-            self.u[i] = acc;
-        }
-    }
-
     /// Solves the one-step problem; `p`, `mode` carry the warm start in and
     /// the solution out, `u` receives the relative velocities.
     #[allow(clippy::too_many_arguments, clippy::needless_range_loop)]
-    pub(crate) fn solve<L: SetValuedLaw>(
+    pub(crate) fn solve<L: SetValuedLaw, D: Delassus>(
         &mut self,
-        g: &DMatrix<f64>,
+        g: &mut D,
         u_free: &[f64],
         b: &[f64],
         laws: &[&L],
@@ -137,9 +201,9 @@ impl RelaySolver {
         // Tikhonov shift of the stick rows: G is singular where contact
         // directions are dependent (a closed ring: Σ w_j = 0), the impulses
         // then non-unique while the motion is not
-        let shift = 1e-10 * (0..m).map(|i| g[(i, i)]).fold(0.0, f64::max);
+        let shift = 1e-10 * (0..m).map(|i| g.diag(i)).fold(0.0, f64::max);
         let reference = (0..m)
-            .map(|i| u_free[i].abs() / g[(i, i)])
+            .map(|i| u_free[i].abs() / g.diag(i))
             .fold(0.0, f64::max)
             + p.iter().fold(0.0, |a: f64, v| a.max(v.abs()));
         // what the tolerance can ask for above round-off
@@ -154,7 +218,7 @@ impl RelaySolver {
             let mut newton_ok = false;
             for _ in 0..caps.newton.max(1) {
                 rep.newton += 1;
-                self.velocities(g, u_free, p);
+                g.velocities(u_free, p, &mut self.u);
                 let mut worst: f64 = 0.0;
                 for i in 0..m {
                     let r = if mode[i] == STICK {
@@ -167,7 +231,7 @@ impl RelaySolver {
                     };
                     self.res[i] = r;
                     let w = if mode[i] == STICK {
-                        r.abs() / g[(i, i)]
+                        r.abs() / g.diag(i)
                     } else {
                         r.abs()
                     };
@@ -180,13 +244,11 @@ impl RelaySolver {
                     newton_ok = true;
                     break;
                 }
-                // Jacobian of the residual in P (column-major)
+                // Jacobian of the residual in P: rows α_i G_i· + β_i e_i
                 for i in 0..m {
                     if mode[i] == STICK {
-                        for k in 0..m {
-                            self.jac[k * m + i] = -g[(i, k)];
-                        }
-                        self.jac[i * m + i] -= shift;
+                        self.alpha[i] = -1.0;
+                        self.beta[i] = -shift;
                     } else {
                         let s = f64::from(mode[i]);
                         let (_, dg) = laws[i].kinetic(s * self.u[i]);
@@ -194,20 +256,16 @@ impl RelaySolver {
                         // subnormal arithmetic) counts as zero
                         let dg = if (b[i] * dg).abs() < 1e-200 { 0.0 } else { dg };
                         // d/dP_k [P_i − s b g(s u_i)] = δ_ik + b g'(s u_i) G_ik
-                        for k in 0..m {
-                            self.jac[k * m + i] = b[i] * dg * g[(i, k)];
-                        }
-                        self.jac[i * m + i] += 1.0;
+                        self.alpha[i] = b[i] * dg;
+                        self.beta[i] = 1.0;
                     }
-                }
-                let jac = &self.jac;
-                if self.lu.factor_with(|r, c| jac[c * m + r]).is_err() {
-                    break 'outer;
                 }
                 for i in 0..m {
                     self.res[i] = -self.res[i];
                 }
-                self.lu.solve(&mut self.res);
+                if !g.solve_rows(&self.alpha, &self.beta, &mut self.res) {
+                    break 'outer;
+                }
                 for i in 0..m {
                     p[i] += self.res[i];
                 }
@@ -226,7 +284,7 @@ impl RelaySolver {
                     }
                 } else {
                     let s = f64::from(mode[i]);
-                    if s * self.u[i] < -caps.tol * scale * g[(i, i)] {
+                    if s * self.u[i] < -caps.tol * scale * g.diag(i) {
                         mode[i] = STICK;
                         changed = true;
                     }
@@ -246,13 +304,8 @@ impl RelaySolver {
                 rep.sweeps += 1;
                 let mut change: f64 = 0.0;
                 for i in 0..m {
-                    let mut ut = u_free[i];
-                    for k in 0..m {
-                        if k != i {
-                            ut -= g[(i, k)] * p[k];
-                        }
-                    }
-                    let (pi, mi) = scalar(ut, g[(i, i)], b[i], laws[i], mode[i]);
+                    let ut = u_free[i] - g.offdiag_dot(i, p);
+                    let (pi, mi) = scalar(ut, g.diag(i), b[i], laws[i], mode[i]);
                     change = change.max((pi - p[i]).abs());
                     p[i] = pi;
                     mode[i] = mi;
@@ -265,12 +318,12 @@ impl RelaySolver {
                 }
             }
         }
-        self.velocities(g, u_free, p);
+        g.velocities(u_free, p, &mut self.u);
         // a slipping contact that ends the step at rest sticks (its impulse
         // lies in the static box): the end of a slip phase, or a redundant
         // contact of a locked ring carrying the kinetic value
         for i in 0..m {
-            if mode[i] != STICK && self.u[i].abs() <= tol_abs * g[(i, i)] {
+            if mode[i] != STICK && self.u[i].abs() <= tol_abs * g.diag(i) {
                 mode[i] = STICK;
             }
         }
@@ -282,8 +335,8 @@ impl RelaySolver {
 }
 
 /// Largest violation of the contact law in impulse units (eq. MJ-7).
-fn residual<L: SetValuedLaw>(
-    g: &DMatrix<f64>,
+fn residual<L: SetValuedLaw, D: Delassus>(
+    g: &D,
     u: &[f64],
     b: &[f64],
     laws: &[&L],
@@ -294,11 +347,11 @@ fn residual<L: SetValuedLaw>(
     for i in 0..u.len() {
         let box_i = b[i] * laws[i].static_coefficient();
         let r = if mode[i] == STICK {
-            u[i].abs() / g[(i, i)] + (p[i].abs() - box_i).max(0.0)
+            u[i].abs() / g.diag(i) + (p[i].abs() - box_i).max(0.0)
         } else {
             let s = f64::from(mode[i]);
             let (gv, _) = laws[i].kinetic(s * u[i]);
-            (p[i] - s * b[i] * gv).abs() + (-s * u[i]).max(0.0) / g[(i, i)]
+            (p[i] - s * b[i] * gv).abs() + (-s * u[i]).max(0.0) / g.diag(i)
         };
         worst = worst.max(if r.is_nan() { f64::INFINITY } else { r });
     }
@@ -414,7 +467,10 @@ pub fn solve_relay(
         newton: 4,
         sweeps: 10_000,
     };
-    let rep = RelaySolver::new(m).solve(g, &u_free, bound, &laws, &caps, &mut p, &mut mode, &mut u);
+    let mut op = DenseDelassus::new(g.clone());
+    let rep = RelaySolver::new(m).solve(
+        &mut op, &u_free, bound, &laws, &caps, &mut p, &mut mode, &mut u,
+    );
     if rep.residual > 1e-9 {
         return Err(Error::OneStepNotConverged {
             t: 0.0,

@@ -1,0 +1,116 @@
+//! The `O(N)` banded Delassus path of the Moreau–Jean scheme against the
+//! dense path (the oracle: the same one-step problem solved with `G` formed
+//! explicitly), on rings of the paper's disk pattern.
+
+use stickslip::nonsmooth::{DelassusForm, MoreauJean, MoreauJeanRun, MoreauJeanSettings};
+use stickslip::prelude::*;
+use stickslip::presets;
+use stickslip::system::{Contact, Matrices, MechanicalSystem};
+
+/// The ring of `examples/nonsmooth_cost.rs`: unit blades, residual coupling
+/// `κ_open`, set-valued contacts between neighbours, a 1-ND running wave.
+fn ring(n: usize, amplitude: f64) -> MechanicalSystem<CoulombStribeck, RampedHalfSine> {
+    let kappa = presets::kappa_open();
+    let mut k = Vec::new();
+    for i in 0..n {
+        let j = (i + 1) % n;
+        k.push((i, i, 1.0 + 2.0 * kappa));
+        k.push((i, j, -kappa));
+        k.push((j, i, -kappa));
+    }
+    let m: Vec<(usize, usize, f64)> = (0..n).map(|i| (i, i, 1.0)).collect();
+    let c: Vec<(usize, usize, f64)> = (0..n)
+        .map(|i| (i, i, 2.0 * presets::DISK_DAMPING))
+        .collect();
+    let law = CoulombStribeck::new(presets::stribeck().unwrap());
+    let contacts = (0..n)
+        .map(|i| Contact::between(i, (i + 1) % n, presets::DISK_LOAD, law).unwrap())
+        .collect();
+    let omega = 0.78 * presets::omega_nd_open(1);
+    let wave = RampedHalfSine::running_wave(amplitude, 1.0, omega, n, 1).unwrap();
+    MechanicalSystem::new(
+        Matrices::from_triplets(n, &m, &c, &k).unwrap(),
+        contacts,
+        wave,
+    )
+    .unwrap()
+}
+
+fn run(
+    sys: &MechanicalSystem<CoulombStribeck, RampedHalfSine>,
+    form: DelassusForm,
+    steps: usize,
+) -> (bool, MoreauJeanRun) {
+    let n = sys.dofs();
+    let h = 5e-3;
+    let mut mj = MoreauJean::new(sys, MoreauJeanSettings::new(h).unwrap().delassus(form)).unwrap();
+    let banded = mj.is_banded();
+    let r = mj
+        .run(&vec![0.0; n], &vec![0.0; n], (0.0, steps as f64 * h))
+        .unwrap();
+    (banded, r)
+}
+
+fn compare(n: usize, steps: usize, amplitude: f64) {
+    let sys = ring(n, amplitude);
+    let (bd, dense) = run(&sys, DelassusForm::Dense, steps);
+    let (bb, banded) = run(&sys, DelassusForm::Banded, steps);
+    assert!(!bd && bb);
+    assert_eq!(dense.len(), banded.len());
+    let (mut dq, mut dv, mut dp, mut flips, mut stuck) = (0.0f64, 0.0f64, 0.0f64, 0, 0);
+    let (mut qmax, mut vmax) = (0.0f64, 0.0f64);
+    for k in 0..dense.len() {
+        for i in 0..n {
+            dq = dq.max((dense.q(k)[i] - banded.q(k)[i]).abs());
+            dv = dv.max((dense.v(k)[i] - banded.v(k)[i]).abs());
+            qmax = qmax.max(dense.q(k)[i].abs());
+            vmax = vmax.max(dense.v(k)[i].abs());
+        }
+        for j in 0..n {
+            dp = dp.max((dense.impulse(k, j) - banded.impulse(k, j)).abs());
+            flips += usize::from(dense.stuck(k, j) != banded.stuck(k, j));
+            stuck += usize::from(dense.stuck(k, j));
+        }
+    }
+    eprintln!("N = {n}: |Δq| {dq:.2e} (max |q| {qmax:.2}), |Δv| {dv:.2e} (max |v| {vmax:.2}), |ΔP| {dp:.2e}, {flips} mode differences, {stuck} stuck samples");
+    // the run is a real stick-slip run: both modes occur
+    assert!(
+        stuck > 0 && stuck < dense.len() * n,
+        "{stuck} of {}",
+        dense.len() * n
+    );
+    assert_eq!(flips, 0);
+    assert!(dq < 1e-12 && dv < 1e-12, "Δq {dq:e}, Δv {dv:e}");
+    let da = (dense.audit().contact.iter().sum::<f64>()
+        - banded.audit().contact.iter().sum::<f64>())
+    .abs();
+    assert!(da < 1e-12, "dissipated energy differs by {da:e}");
+}
+
+#[test]
+fn banded_path_reproduces_the_dense_path_on_six_blades() {
+    compare(6, 2000, 4.0);
+}
+
+#[test]
+fn banded_path_reproduces_the_dense_path_on_thirty_blades() {
+    compare(30, 2000, 1.0);
+}
+
+#[test]
+fn auto_form_is_banded_from_eight_dofs_and_refuses_banded_on_dense_structures() {
+    let sys = ring(8, 1.0);
+    let s = MoreauJeanSettings::new(5e-3).unwrap();
+    assert!(MoreauJean::new(&sys, s).unwrap().is_banded());
+    assert!(MoreauJean::new(&sys, s).unwrap().delassus().is_none());
+    let small = ring(6, 1.0);
+    assert!(!MoreauJean::new(&small, s).unwrap().is_banded());
+    // a contact between dofs 0 and 3 of a six-dof ring is not banded
+    let law = CoulombStribeck::new(presets::stribeck().unwrap());
+    let m = Matrices::diagonal(&[1.0; 6], &[0.0; 6], &[1.0; 6]).unwrap();
+    let far =
+        MechanicalSystem::new(m, vec![Contact::between(0, 3, 1.0, law).unwrap()], Zero).unwrap();
+    let e = MoreauJean::new(&far, s.delassus(DelassusForm::Banded));
+    assert!(matches!(e, Err(Error::Unsupported { .. })));
+    assert!(!MoreauJean::new(&far, s).unwrap().is_banded());
+}
