@@ -1,11 +1,11 @@
-//! Cost per Moreau–Jean step on rings of `N` blades (`N = 30, 100, 300`):
+//! Cost per Moreau–Jean step on rings of `N` blades (`N = 30, 300, 3000`):
 //! the paper's disk pattern (unit blades, `Ω = 1`, 1 % damping, residual
 //! coupling `κ_open`, set-valued Coulomb–Stribeck contacts between
 //! neighbours, load 2, a 1-ND running wave of pulses at `0.78 Ω_1ND`).
-//! The scheme factors `W` once (dense LU, `O(N³)`); a step costs `O(N²)`
-//! for the free velocity plus `O(N³)` per active-set iteration of the
-//! one-step problem (dense Delassus operator): this bench measures how far
-//! from the `O(N)` of a block-tridiagonal treatment the dense path is.
+//! The banded path ([`DelassusForm::Banded`], the default for rings) never
+//! forms `G` and costs `O(N)` per step; the dense path (`W⁻¹Hᵀ` and `G`
+//! formed, `O(N²)` per step plus `O(N³)` per Newton iteration) runs beside it
+//! at `N = 30, 300` for reference, all in one run.
 //!
 //! ```text
 //! cargo run --release --example nonsmooth_cost [-- --quick]
@@ -15,7 +15,7 @@ mod support;
 
 use std::time::Instant;
 
-use stickslip::nonsmooth::{MoreauJean, MoreauJeanSettings};
+use stickslip::nonsmooth::{DelassusForm, MoreauJean, MoreauJeanSettings};
 use stickslip::prelude::*;
 use stickslip::presets;
 use stickslip::system::{Contact, Matrices, MechanicalSystem};
@@ -50,34 +50,62 @@ fn run() -> support::Result<()> {
     else {
         return Ok(());
     };
-    let sizes: &[usize] = if cli.quick {
-        &[30, 100]
+    let cases: &[(usize, DelassusForm, usize)] = if cli.quick {
+        &[
+            (30, DelassusForm::Banded, 2000),
+            (30, DelassusForm::Dense, 2000),
+            (300, DelassusForm::Banded, 400),
+        ]
     } else {
-        &[30, 100, 300]
+        &[
+            (30, DelassusForm::Banded, 2000),
+            (30, DelassusForm::Dense, 2000),
+            (300, DelassusForm::Banded, 2000),
+            (300, DelassusForm::Dense, 200),
+            (3000, DelassusForm::Banded, 2000),
+        ]
     };
     let h = 5e-3;
     let mut rows = Vec::new();
-    for &n in sizes {
+    for &(n, form, steps) in cases {
+        eprintln!("N = {n}, {form:?}, {steps} steps ...");
         let sys = ring(n)?;
         let clock = Instant::now();
-        let mut mj = MoreauJean::new(&sys, MoreauJeanSettings::new(h)?.record_every(1000))?;
+        // the first steps of a ring of N contacts need O(N) active-set
+        // iterations (the slip/stick fronts of the running wave move by one
+        // contact per iteration); the Gauss–Seidel fallback is O(N²) per
+        // sweep on the banded path
+        let settings = MoreauJeanSettings::new(h)?
+            .record_every(1000)
+            .max_iterations(2 * n + 100, 20)
+            .delassus(form);
+        let mut mj = MoreauJean::new(&sys, settings)?;
         let setup = clock.elapsed().as_secs_f64();
-        let steps = if n <= 100 { 4000 } else { 400 };
         let clock = Instant::now();
         let run = mj.run(&vec![0.0; n], &vec![0.0; n], (0.0, steps as f64 * h))?;
         let wall = clock.elapsed().as_secs_f64();
         let st = run.stats();
         let per_step = wall / st.steps as f64;
+        let stuck = (0..n).map(|j| run.stick_time(j)).sum::<f64>() / (n as f64 * steps as f64 * h);
         println!(
-            "N = {n:>4}: set-up {setup:.3} s, {:.1} µs per step ({:.2} active-set iterations, {:.2} Newton per step, {} fallback steps, {} sweeps), {:.2} µs per step and blade",
+            "N = {n:>4} {form:<6?}: set-up {setup:.3} s, {:.1} µs per step ({:.2} active-set iterations, {:.2} Newton per step, {} fallback steps, {} sweeps, stick fraction {stuck:.2}), {:.3} µs per step and blade, {:.3} µs per Newton iteration and blade",
             1e6 * per_step,
             st.iterations as f64 / st.steps as f64,
             st.newton as f64 / st.steps as f64,
             st.fallbacks,
             st.sweeps,
-            1e6 * per_step / n as f64
+            1e6 * per_step / n as f64,
+            1e6 * wall / st.newton as f64 / n as f64
         );
-        rows.push(serde_json::json!({ "n": n, "us_per_step": 1e6 * per_step, "setup_s": setup }));
+        rows.push(serde_json::json!({
+            "n": n,
+            "form": format!("{form:?}"),
+            "us_per_step": 1e6 * per_step,
+            "us_per_step_and_blade": 1e6 * per_step / n as f64,
+            "us_per_newton_and_blade": 1e6 * wall / st.newton as f64 / n as f64,
+            "newton_per_step": st.newton as f64 / st.steps as f64,
+            "setup_s": setup,
+        }));
     }
     println!("{}", serde_json::json!({ "h": h, "sizes": rows }));
     Ok(())

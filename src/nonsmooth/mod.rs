@@ -93,10 +93,12 @@
 //! # Ok::<(), stickslip::Error>(())
 //! ```
 
+mod adaptive;
 mod moreau;
 mod relay;
 mod ring;
 
+pub use adaptive::{run_adaptive, AdaptiveRun, AdaptiveSettings};
 pub use moreau::{
     DelassusForm, EnergyAudit, MoreauJean, MoreauJeanFailure, MoreauJeanRun, MoreauJeanSettings,
     RunStats, Uniqueness, BANDED_FROM,

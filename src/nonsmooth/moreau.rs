@@ -132,6 +132,11 @@ impl MoreauJeanSettings {
             ..self
         }
     }
+    /// The same settings at another step.
+    pub(crate) fn with_h(self, h: f64) -> Result<Self> {
+        positive("h", h)?;
+        Ok(Self { h, ..self })
+    }
     /// The step `h`.
     pub fn h(&self) -> f64 {
         self.h
@@ -213,6 +218,7 @@ impl Uniqueness {
 #[derive(Debug)]
 pub struct MoreauJean<'s, L, E> {
     sys: &'s MechanicalSystem<L, E>,
+    laws: Vec<&'s L>,
     settings: MoreauJeanSettings,
     n: usize,
     m: usize,
@@ -363,6 +369,7 @@ impl<'s, L: SetValuedLaw, E: Excitation> MoreauJean<'s, L, E> {
         }
         Ok(Self {
             sys,
+            laws: contacts.iter().map(|c| c.law()).collect(),
             settings,
             n,
             m,
@@ -650,8 +657,199 @@ impl<'s, L: SetValuedLaw, E: Excitation> MoreauJean<'s, L, E> {
     }
 }
 
+/// State carried from step to step: positions, velocities, the last
+/// impulses (warm start), modes, relative velocities.
+#[derive(Debug, Clone)]
+pub(crate) struct StepState {
+    pub(crate) q: DVector<f64>,
+    pub(crate) v: DVector<f64>,
+    pub(crate) p: DVector<f64>,
+    pub(crate) mode: Vec<i8>,
+    pub(crate) u: Vec<f64>,
+}
+
+/// Workspace of [`MoreauJean::advance`].
+#[derive(Debug, Clone)]
+pub(crate) struct StepWork {
+    x: DVector<f64>,
+    tmp: DVector<f64>,
+    v_new: DVector<f64>,
+    rhs: Vec<f64>,
+    yv: Vec<f64>,
+    f0: Vec<f64>,
+    f1: Vec<f64>,
+    u_free: Vec<f64>,
+    u_new: Vec<f64>,
+}
+
+impl StepWork {
+    pub(crate) fn new(n: usize, m: usize) -> Self {
+        Self {
+            x: DVector::zeros(n),
+            tmp: DVector::zeros(n),
+            v_new: DVector::zeros(n),
+            rhs: vec![0.0; n],
+            yv: vec![0.0; n],
+            f0: vec![0.0; n],
+            f1: vec![0.0; n],
+            u_free: vec![0.0; m],
+            u_new: vec![0.0; m],
+        }
+    }
+}
+
+/// Energy pieces of one step (the [`EnergyAudit`] terms).
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct StepEnergy {
+    pub(crate) input: f64,
+    pub(crate) viscous: f64,
+    pub(crate) surface: f64,
+}
+
+impl<L: SetValuedLaw, E: Excitation> MoreauJean<'_, L, E> {
+    /// The initial state at `(q0, v0)`: a contact at rest starts stuck, a
+    /// sliding one in its direction.
+    pub(crate) fn initial_state(&self, q0: &[f64], v0: &[f64]) -> StepState {
+        let v = DVector::from_column_slice(v0);
+        let u: Vec<f64> = (0..self.m).map(|j| self.relative(&v, j)).collect();
+        let mode = u
+            .iter()
+            .map(|&x| {
+                if x > 0.0 {
+                    1
+                } else if x < 0.0 {
+                    -1
+                } else {
+                    STICK
+                }
+            })
+            .collect();
+        StepState {
+            q: DVector::from_column_slice(q0),
+            v,
+            p: DVector::zeros(self.m),
+            mode,
+            u,
+        }
+    }
+
+    fn relative(&self, vel: &DVector<f64>, j: usize) -> f64 {
+        self.sys.contact_elements()[j]
+            .direction()
+            .iter()
+            .map(|&(d, w)| w * vel[d])
+            .sum::<f64>()
+            + self.v_s[j]
+    }
+
+    #[allow(clippy::needless_range_loop)]
+    /// One step (MJ-1)–(MJ-6) of `h` from `t`, in place; per-contact
+    /// dissipation `P_j u_{k+½,j}` added to `contact`. Errors: a one-step
+    /// problem above the tolerance, a non-finite state, a failing excitation.
+    pub(crate) fn advance(
+        &mut self,
+        w: &mut StepWork,
+        t: f64,
+        st: &mut StepState,
+        contact: &mut [f64],
+    ) -> Result<(OneStepReport, StepEnergy)> {
+        let s = self.settings;
+        let (n, m, h, th) = (self.n, self.m, s.h, s.theta);
+        let sys = self.sys;
+        sys.external_force(t, &mut w.f0)?;
+        sys.external_force(t + h, &mut w.f1)?;
+        w.tmp.copy_from(&st.q);
+        w.tmp.axpy(h * th, &st.v, 1.0);
+        w.x.fill(0.0);
+        sp_mul_add(&self.k_sp, &w.tmp, &mut w.x);
+        sp_mul_add(&self.c_sp, &st.v, &mut w.x);
+        for i in 0..n {
+            w.rhs[i] = h * ((1.0 - th) * w.f0[i] + th * w.f1[i] - w.x[i]);
+        }
+        self.form.solve_w(&mut w.rhs);
+        for i in 0..n {
+            w.x[i] = st.v[i] + w.rhs[i];
+        }
+        for j in 0..m {
+            w.u_free[j] = self.relative(&w.x, j);
+        }
+        let laws = &self.laws;
+        let caps = Caps {
+            tol: s.tol,
+            active_set: s.active_set,
+            newton: s.newton,
+            sweeps: s.sweeps,
+        };
+        let rep = match &mut self.form {
+            Form::Dense { del, .. } => self.solver.solve(
+                del,
+                &w.u_free,
+                &self.b,
+                laws,
+                &caps,
+                st.p.as_mut_slice(),
+                &mut st.mode,
+                &mut w.u_new,
+            ),
+            Form::Banded(ring) => self.solver.solve(
+                ring.as_mut(),
+                &w.u_free,
+                &self.b,
+                laws,
+                &caps,
+                st.p.as_mut_slice(),
+                &mut st.mode,
+                &mut w.u_new,
+            ),
+        };
+        if rep.residual.is_nan() || rep.residual > s.tol {
+            return Err(Error::OneStepNotConverged {
+                t,
+                residual: rep.residual,
+                iterations: rep.iterations + rep.sweeps,
+            });
+        }
+        w.v_new.copy_from(&w.x);
+        match &self.form {
+            Form::Dense { winv_ht, .. } => w.v_new.gemv(-1.0, winv_ht, &st.p, 1.0),
+            Form::Banded(ring) => {
+                ring.winv_ht(st.p.as_slice(), &mut w.yv);
+                for i in 0..n {
+                    w.v_new[i] -= w.yv[i];
+                }
+            }
+        }
+        for i in 0..n {
+            st.q[i] += h * ((1.0 - th) * st.v[i] + th * w.v_new[i]);
+        }
+        if st.q.iter().chain(w.v_new.iter()).any(|z| !z.is_finite()) {
+            return Err(Error::NonFinite { t });
+        }
+        let mut e = StepEnergy::default();
+        for i in 0..n {
+            let vm = 0.5 * (st.v[i] + w.v_new[i]);
+            e.input += h * ((1.0 - th) * w.f0[i] + th * w.f1[i]) * vm;
+            w.tmp[i] = (1.0 - th) * st.v[i] + th * w.v_new[i];
+        }
+        w.x.fill(0.0);
+        sp_mul_add(&self.c_sp, &w.tmp, &mut w.x);
+        for i in 0..n {
+            e.viscous += h * 0.5 * (st.v[i] + w.v_new[i]) * w.x[i];
+        }
+        for j in 0..m {
+            contact[j] += st.p[j] * 0.5 * (st.u[j] + w.u_new[j]);
+            e.surface += st.p[j] * self.v_s[j];
+        }
+        std::mem::swap(&mut st.v, &mut w.v_new);
+        st.u.copy_from_slice(&w.u_new);
+        Ok((rep, e))
+    }
+}
+
 /// How the Delassus operator is held (MJ-5): dense, or applied in `O(N)` on
-/// a banded structure without forming it.
+/// a banded structure without forming it (one per integrator: the size
+/// difference of the variants does not matter).
+#[allow(clippy::large_enum_variant)]
 enum Form {
     Dense {
         lu: DenseLu,

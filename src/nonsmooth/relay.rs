@@ -107,6 +107,7 @@ impl DenseDelassus {
     }
 }
 
+#[allow(clippy::needless_range_loop)]
 impl Delassus for DenseDelassus {
     #[inline]
     fn diag(&self, i: usize) -> f64 {
