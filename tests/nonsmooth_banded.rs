@@ -115,31 +115,26 @@ fn auto_form_is_banded_from_eight_dofs_and_refuses_banded_on_dense_structures() 
     assert!(!MoreauJean::new(&far, s).unwrap().is_banded());
 }
 
+/// A ring of 3000 blades, 400 steps from rest: slow in the dev profile
+/// (`cargo test --release --test nonsmooth_banded -- --ignored`).
 #[test]
 #[ignore]
-fn debug_large_ring() {
-    // DBG_N=3000 cargo test --test nonsmooth_banded debug_large -- --ignored --nocapture
-    let n: usize = std::env::var("DBG_N")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(3000);
+fn ring_of_three_thousand_blades_runs_without_fallback() {
+    let n = 3000;
     let sys = ring(n, 1.0);
     let h = 5e-3;
+    // the first steps need O(N) active-set iterations (slip fronts move by
+    // one contact per iteration)
     let s = MoreauJeanSettings::new(h)
         .unwrap()
         .max_iterations(2 * n + 100, 2);
-    let mut mj = MoreauJean::new(&sys, s.delassus(DelassusForm::Banded)).unwrap();
-    match mj.run(&vec![0.0; n], &vec![0.0; n], (0.0, 400.0 * h)) {
-        Ok(r) => {
-            let st = r.stats();
-            eprintln!("{st:?}");
-            for k in 1..r.len() {
-                let rep = r.report(k);
-                if rep.fallback || rep.iterations > 5 {
-                    eprintln!("step {k}: {rep:?}");
-                }
-            }
-        }
-        Err(f) => eprintln!("failed at step {}: {}", f.step, f.error),
-    }
+    let mut mj = MoreauJean::new(&sys, s).unwrap();
+    assert!(mj.is_banded());
+    let r = mj
+        .run(&vec![0.0; n], &vec![0.0; n], (0.0, 400.0 * h))
+        .unwrap();
+    let st = r.stats();
+    eprintln!("{st:?}");
+    assert_eq!(st.fallbacks, 0);
+    assert!(st.max_residual <= 1e-10);
 }

@@ -312,8 +312,8 @@ pub fn run_adaptive<'s, L: SetValuedLaw, E: Excitation>(
         let h = h_max / f64::powi(2.0, k as i32);
         level(k, &mut levels)?;
         level(k + 1, &mut levels)?;
-        big.clone_from(&st);
-        fine.clone_from(&st);
+        big.copy_from(&st);
+        fine.copy_from(&st);
         scratch.fill(0.0);
         let coarse = levels[k].as_mut().ok_or(Error::NonFinite { t })?;
         coarse.advance(&mut work, t, &mut big, &mut scratch)?;

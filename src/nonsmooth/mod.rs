@@ -72,7 +72,15 @@
 //! previous step, projected Gauss–Seidel as fallback, every loop capped
 //! ([`relay`](self::solve_relay) docs; per-step [`OneStepReport`]). The
 //! residual (MJ-7) is the largest violation of (MJ-6) in impulse units
-//! divided by `max_j h N_j f_s,j`.
+//! divided by `max_j h N_j f_s,j`. On chains and rings `G` is applied in
+//! `O(N)` without being formed, each Newton iteration solving the
+//! block-tridiagonal saddle-point system (MJ-9) ([`DelassusForm`]).
+//!
+//! # Adaptive step
+//!
+//! [`run_adaptive`]: step doubling (one step `h` against two of `h/2`,
+//! estimate MJ-10, order 1), stick/slip switches located by halving down to
+//! `h_min`, the controller reset after each switch.
 //!
 //! ```
 //! use stickslip::prelude::*;

@@ -207,10 +207,14 @@ impl Uniqueness {
     }
 }
 
-/// The Moreau–Jean integrator of one [`MechanicalSystem`] at a fixed step:
-/// `W`, `W⁻¹Hᵀ` and `G` are factored once in [`MoreauJean::new`]
+/// The Moreau–Jean integrator of one [`MechanicalSystem`] at a fixed step.
+/// Dense path: `W`, `W⁻¹Hᵀ` and `G` are formed once in [`MoreauJean::new`]
 /// (dense LU, `O(n³ + n² m)`), a step costs `O(n² + m²)` plus the one-step
-/// solve (`O(m³)` per active-set iteration, usually one).
+/// solve (`O(m³)` per Newton iteration). Banded path (chains and rings,
+/// [`DelassusForm`]): `W` factored block-tridiagonally, `G` never formed, a
+/// step costs `O(N)` per Newton iteration (saddle-point system MJ-9); the
+/// number of active-set iterations per step can grow with `N` where slip
+/// fronts travel along the ring (one contact per iteration).
 ///
 /// Contacts must be plain set-valued contacts (no tangential stiffness);
 /// surface velocities (belts) are allowed. See the [module docs](super) for
@@ -668,6 +672,17 @@ pub(crate) struct StepState {
     pub(crate) u: Vec<f64>,
 }
 
+impl StepState {
+    /// `self = src` without allocating.
+    pub(crate) fn copy_from(&mut self, src: &Self) {
+        self.q.copy_from(&src.q);
+        self.v.copy_from(&src.v);
+        self.p.copy_from(&src.p);
+        self.mode.copy_from_slice(&src.mode);
+        self.u.copy_from_slice(&src.u);
+    }
+}
+
 /// Workspace of [`MoreauJean::advance`].
 #[derive(Debug, Clone)]
 pub(crate) struct StepWork {
@@ -907,8 +922,8 @@ fn sp_mul_add(a: &[(usize, usize, f64)], x: &DVector<f64>, y: &mut DVector<f64>)
 }
 
 /// (MJ-8) on the banded path: `G` column by column (`O(N)` each, `O(N²)` in
-/// all), exact up to 256 contacts, the Gershgorin bound above (`G` is
-/// symmetric there: `W` is).
+/// all; this also records `G_jj` in `ring`), exact up to 256 contacts, the
+/// Gershgorin bound above (`G` is symmetric there: `W` is).
 fn uniqueness_banded(
     ring: &mut Ring,
     h: f64,
@@ -925,23 +940,27 @@ fn uniqueness_banded(
         }
         return uniqueness(&g, h, d.into_iter().zip(drops));
     }
+    // every column once: `column` records G_jj, the bound comes from the columns
     let kinetic_drop = drops.iter().any(|&x| x);
+    let all_zero = d.iter().all(|&x| x == 0.0);
+    let mut gersh: f64 = 0.0;
+    for k in 0..m {
+        ring.column(k, &mut col);
+        if !all_zero {
+            let sum: f64 = (0..m)
+                .map(|i| h * (d[i] * d[k]).sqrt() * col[i].abs())
+                .sum();
+            gersh = gersh.max(sum);
+        }
+    }
     let diagonal = (0..m).map(|j| h * d[j] * ring.diag(j)).fold(0.0, f64::max);
-    if d.iter().all(|&x| x == 0.0) {
+    if all_zero {
         return Uniqueness {
             gamma: 0.0,
             diagonal: 0.0,
             exact: true,
             kinetic_drop,
         };
-    }
-    let mut gersh: f64 = 0.0;
-    for k in 0..m {
-        ring.column(k, &mut col);
-        let sum: f64 = (0..m)
-            .map(|i| h * (d[i] * d[k]).sqrt() * col[i].abs())
-            .sum();
-        gersh = gersh.max(sum);
     }
     Uniqueness {
         gamma: gersh.max(diagonal),

@@ -170,7 +170,7 @@ impl Ring {
         }
         let kkt_lu = BlockTridiagonalLu::new(kkt.structure()).ok()?;
         let m = rows.len();
-        let mut ring = Self {
+        Some(Self {
             n,
             bs,
             w_lu,
@@ -181,16 +181,11 @@ impl Ring {
             diag: vec![0.0; m],
             y: vec![0.0; n],
             z: vec![0.0; bs * n],
-        };
-        let mut col = vec![0.0; m];
-        for j in 0..m {
-            ring.column(j, &mut col);
-            ring.diag[j] = col[j];
-        }
-        Some(ring)
+        })
     }
 
-    /// Column `j` of `G` (`O(N)`).
+    /// Column `j` of `G` (`O(N)`); records `G_jj` (the set-up calls this
+    /// for every `j` before the first step).
     pub(crate) fn column(&mut self, j: usize, out: &mut [f64]) {
         self.y.fill(0.0);
         for &(i, wt) in &self.rows[j] {
@@ -200,6 +195,7 @@ impl Ring {
         for (o, row) in out.iter_mut().zip(&self.rows) {
             *o = row.iter().map(|&(i, wt)| wt * self.y[i]).sum();
         }
+        self.diag[j] = out[j];
     }
 
     /// Solves `W x = rhs` in place (`O(N)`).
