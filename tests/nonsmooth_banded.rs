@@ -98,12 +98,12 @@ fn banded_path_reproduces_the_dense_path_on_thirty_blades() {
 }
 
 #[test]
-fn auto_form_is_banded_from_eight_dofs_and_refuses_banded_on_dense_structures() {
-    let sys = ring(8, 1.0);
+fn auto_form_is_banded_from_sixty_four_dofs_and_refuses_banded_on_dense_structures() {
+    let sys = ring(64, 1.0);
     let s = MoreauJeanSettings::new(5e-3).unwrap();
     assert!(MoreauJean::new(&sys, s).unwrap().is_banded());
     assert!(MoreauJean::new(&sys, s).unwrap().delassus().is_none());
-    let small = ring(6, 1.0);
+    let small = ring(30, 1.0);
     assert!(!MoreauJean::new(&small, s).unwrap().is_banded());
     // a contact between dofs 0 and 3 of a six-dof ring is not banded
     let law = CoulombStribeck::new(presets::stribeck().unwrap());

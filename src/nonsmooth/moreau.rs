@@ -148,7 +148,7 @@ impl MoreauJeanSettings {
 }
 
 /// Dofs from which [`DelassusForm::Auto`] takes the banded path.
-pub const BANDED_FROM: usize = 8;
+pub const BANDED_FROM: usize = 64;
 
 /// How [`MoreauJean`] holds the Delassus operator `G = H W⁻¹ Hᵀ` (MJ-5).
 ///
