@@ -10,10 +10,15 @@
 //! * `disk_model_forms_cases.csv` — one row per case and model (columns of
 //!   `model_forms::HEADER`; `form` 0 = preset, 1 = κ = 0, 2 = Jenkins;
 //!   `forcing` 0 = pulses, 1 = sine; `reference_omega` the Ω the ratio refers
-//!   to: Ω_nd,open of the presets, or 43.10/43 for the misprint check);
+//!   to: Ω_nd,open of the presets, or 43.10/43 for the misprint check;
+//!   `lyapunov` the largest Lyapunov exponent with the uniform 0-ND motion
+//!   projected out, 30 periods after 5 of alignment, NaN where not estimated);
 //! * `disk_model_forms_sweep.csv` — the same columns, one row per sweep point;
 //! * `disk_model_forms.png` — mean contact power vs ω/Ω_nd,open, per model,
-//!   1 ND (with the sine forcing) and 2 ND, whole range and subharmonic range.
+//!   1 ND (with the sine forcing) and 2 ND, whole range and subharmonic range;
+//! * `disk_space_time_dft.png` — amplitudes of the contact motion's space–time
+//!   DFT at `(pω, p·ND)`, p = 1…4, along the 1-ND sweep (columns `dft_p1…4`
+//!   of the CSV files).
 //!
 //! ```text
 //! cargo run --release --example disk_model_forms -- --out docs/figures
@@ -107,12 +112,16 @@ fn run() -> support::Result<()> {
                 steady_periods: 2,
                 record_periods: 2,
                 samples_per_period: 200,
+                lyapunov_periods: 10,
+                lyapunov_transient: 2,
             },
             Lengths {
                 transient: 250.0,
                 steady_periods: 2,
                 record_periods: 1,
                 samples_per_period: 200,
+                lyapunov_periods: 0,
+                lyapunov_transient: 0,
             },
         )
     } else {
@@ -122,12 +131,16 @@ fn run() -> support::Result<()> {
                 steady_periods: 8,
                 record_periods: 3,
                 samples_per_period: 400,
+                lyapunov_periods: 30,
+                lyapunov_transient: 5,
             },
             Lengths {
                 transient: 400.0,
                 steady_periods: 2,
                 record_periods: 2,
                 samples_per_period: 200,
+                lyapunov_periods: 0,
+                lyapunov_transient: 0,
             },
         )
     };
@@ -137,7 +150,10 @@ fn run() -> support::Result<()> {
     for form in Form::ALL {
         for nd in [1, 2] {
             for &(_, r) in &CASES {
-                jobs.push(Job::new(form, Forcing::Pulses, nd, r));
+                jobs.push(Job {
+                    lyapunov: true,
+                    ..Job::new(form, Forcing::Pulses, nd, r)
+                });
             }
         }
     }
@@ -215,6 +231,7 @@ fn run() -> support::Result<()> {
     });
     save(&cli, "disk_model_forms_sweep.csv", &sweep)?;
     figure(&cli, &sweep)?;
+    dft_figure(&cli, &sweep)?;
     for form in Form::ALL {
         for (forcing, nd) in [
             (Forcing::Pulses, 1),
@@ -272,12 +289,13 @@ fn print_cases(cases: &[Measured]) {
                 let (slo, shi) = m.stick_range();
                 println!(
                     "  {form:?} {nd} ND Ω_ref {reference:.4} ({c}): cycles {}, P = {:.4} [{:.4}, {:.4}], \
-                     stick [{slo:.3}, {shi:.3}], k = {:?}",
+                     stick [{slo:.3}, {shi:.3}], k = {:?}, λ₁ = {}",
                     m.cycles,
                     m.power_mean(),
                     m.power_min(),
                     m.power_max(),
-                    m.strobe_period
+                    m.strobe_period,
+                    m.lyapunov.map_or("–".to_string(), |l| format!("{l:+.4}"))
                 );
                 if c != 'a' {
                     sub.push((c, m.power_mean()));
@@ -380,6 +398,74 @@ fn figure(cli: &Cli, sweep: &[Measured]) -> support::Result<()> {
         }
     }
     cli.save_figure(&fig, "disk_model_forms.png")?;
+    Ok(())
+}
+
+/// `Ω_n` of the tuned chain with coupling `k`: `√(1 + 4k sin²(πn/N))`.
+fn omega_nd(n: usize, k: f64) -> f64 {
+    let s = (std::f64::consts::PI * n as f64 / stickslip::presets::BLADES as f64).sin();
+    (1.0 + 4.0 * k * s * s).sqrt()
+}
+
+/// Space–time DFT of the contact motion along the 1-ND sweep: amplitude of
+/// `(pω, p·ND)`, p = 1…4, one panel per p, pulses and pure sine; shaded: the
+/// ratios where `pω` lies between the open and bonded `p`-ND frequencies
+/// (the friction-stiffened `p·ND` resonance of the `p`-th harmonic).
+fn dft_figure(cli: &Cli, sweep: &[Measured]) -> support::Result<()> {
+    use stickslip::presets;
+    let mut fig = Figure::new(2, 2).size(1900, 1400).title(
+        "1-ND sweep: space–time DFT of the contact relative displacements at (pω, p·ND), tuned disk \
+         from rest",
+    );
+    let w1 = presets::omega_nd_open(1);
+    for p in 1..=model_forms::HARMONICS {
+        let lo = omega_nd(p, presets::kappa_open()) / (p as f64 * w1);
+        let hi = omega_nd(p, presets::kappa_bonded()) / (p as f64 * w1);
+        let mut panel = Panel::new(format!("p = {p}: harmonic {p}ω at {p} nodal diameter(s)"))
+            .x_label("excitation frequency ω/Ω_1ND,open")
+            .y_label(format!("amplitude of u at ({p}ω, {p} ND)"))
+            .x_range(0.39, 1.21)
+            .legend(Legend::UpperLeft);
+        panel.push(Series::spans([(lo.max(0.39), hi.min(1.21))]).label(format!(
+            "{p}ω between Ω_{p}ND open and bonded: ratio {lo:.3}–{hi:.3}"
+        )));
+        panel.push(
+            Series::vlines(CASES.iter().map(|c| c.1))
+                .dashed()
+                .color(support::RGBColor(150, 150, 150))
+                .label("cases (a)–(d)"),
+        );
+        let mut top: f64 = 0.0;
+        for (k, form) in [Form::Preset, Form::NoResidual].into_iter().enumerate() {
+            for forcing in [Forcing::Pulses, Forcing::Sine] {
+                let pts: Vec<(f64, f64)> = sweep
+                    .iter()
+                    .filter(|m| m.job.nd == 1 && m.job.form == form && m.job.forcing == forcing)
+                    .map(|m| (m.job.ratio, m.harmonics[p - 1]))
+                    .collect();
+                if pts.is_empty() {
+                    continue;
+                }
+                top = pts.iter().fold(top, |t, q| t.max(q.1));
+                let label = match forcing {
+                    Forcing::Pulses => format!("{}, pulses", form.name()),
+                    Forcing::Sine => format!("{}, pure sine", form.name()),
+                };
+                let line = Series::line(pts.clone())
+                    .color_index(k)
+                    .stroke(2)
+                    .label(label);
+                panel.push(if forcing == Forcing::Sine {
+                    line.dashed()
+                } else {
+                    line
+                });
+                panel.push(Series::scatter(pts, 2).color_index(k));
+            }
+        }
+        fig.push(panel.y_range(0.0, 1.6 * top.max(1e-12)));
+    }
+    cli.save_figure(&fig, "disk_space_time_dft.png")?;
     Ok(())
 }
 

@@ -118,6 +118,8 @@ fn short() -> Lengths {
         steady_periods: 2,
         record_periods: 1,
         samples_per_period: 200,
+        lyapunov_periods: 0,
+        lyapunov_transient: 0,
     }
 }
 

@@ -37,6 +37,7 @@ pub mod cli;
 pub mod csv;
 pub mod disk;
 pub mod fig02;
+pub mod mistuning;
 pub mod modal_figs;
 pub mod model_forms;
 pub mod oscillators;

@@ -31,6 +31,7 @@
 
 use std::f64::consts::TAU;
 
+use stickslip::analysis::chaos::{largest_lyapunov, LyapunovOptions};
 use stickslip::analysis::dissipation::dissipation;
 use stickslip::analysis::sliding::{stick_slip_phases, Phase, StickCriterion};
 use stickslip::analysis::steady::{steady_state, SteadyOptions};
@@ -117,6 +118,8 @@ pub struct Job {
     pub reference: f64,
     /// Transient multiplier (1: the study's transient; more for a convergence check).
     pub transient_scale: f64,
+    /// Estimate the largest Lyapunov exponent λ₁ (with the 0-ND projection).
+    pub lyapunov: bool,
 }
 
 impl Job {
@@ -129,6 +132,7 @@ impl Job {
             ratio,
             reference: presets::omega_nd_open(nd),
             transient_scale: 1.0,
+            lyapunov: false,
         }
     }
     /// Excitation frequency.
@@ -148,6 +152,10 @@ pub struct Lengths {
     pub record_periods: usize,
     /// Samples per period.
     pub samples_per_period: usize,
+    /// λ₁: periods averaged after [`Self::lyapunov_transient`] periods of alignment.
+    pub lyapunov_periods: usize,
+    /// λ₁: alignment periods (not averaged).
+    pub lyapunov_transient: usize,
 }
 
 /// What one run measured.
@@ -165,6 +173,12 @@ pub struct Measured {
     pub strobe_period: Option<usize>,
     /// Every contact dissipated at every sample.
     pub passive: bool,
+    /// Space–time DFT amplitudes of the relative displacements at
+    /// `(pω, p·ND)`, `p = 1…`[`HARMONICS`] ([`running_wave_harmonics`]).
+    pub harmonics: [f64; HARMONICS],
+    /// Largest Lyapunov exponent with the uniform (0-ND) motion projected out
+    /// (`None`: not estimated).
+    pub lyapunov: Option<f64>,
     /// Wall time of the run, s.
     pub seconds: f64,
 }
@@ -195,7 +209,8 @@ impl Measured {
             })
     }
     /// CSV row: form, forcing, nd, ratio, reference, omega, cycles, P mean/min/max,
-    /// stick mean/min/max, strobe period (0: none), passive, transient scale, seconds.
+    /// stick mean/min/max, strobe period (0: none), passive, transient scale, λ₁
+    /// (NaN: not estimated), the space–time DFT amplitudes `dft_p1…4`, seconds.
     pub fn row(&self) -> Vec<f64> {
         let (slo, shi) = self.stick_range();
         vec![
@@ -215,13 +230,18 @@ impl Measured {
             self.strobe_period.map_or(0.0, |k| k as f64),
             f64::from(u8::from(self.passive)),
             self.job.transient_scale,
+            self.lyapunov.unwrap_or(f64::NAN),
+            self.harmonics[0],
+            self.harmonics[1],
+            self.harmonics[2],
+            self.harmonics[3],
             self.seconds,
         ]
     }
 }
 
 /// Header of [`Measured::row`].
-pub const HEADER: [&str; 17] = [
+pub const HEADER: [&str; 22] = [
     "form",
     "forcing",
     "nd",
@@ -238,6 +258,11 @@ pub const HEADER: [&str; 17] = [
     "strobe_period",
     "passive",
     "transient_scale",
+    "lyapunov",
+    "dft_p1",
+    "dft_p2",
+    "dft_p3",
+    "dft_p4",
     "seconds",
 ];
 
@@ -283,26 +308,107 @@ pub fn run(job: Job, len: &Lengths) -> Result<Measured> {
     }
 }
 
+/// Runs one job of the preset contact (`Form::Preset`, pulses) on a
+/// **mistuned** disk: blade natural frequencies `Ω_i/Ω = frequencies[i]`
+/// (`CyclicChain::with_natural_frequencies`). The uniform motion is not
+/// decoupled on a mistuned disk, so λ₁ is not estimated (`job.lyapunov` ignored).
+pub fn run_mistuned(job: Job, len: &Lengths, frequencies: [f64; BLADES]) -> Result<Measured> {
+    if job.form != Form::Preset || job.forcing != Forcing::Pulses {
+        return Err("run_mistuned: preset contact under the pulses only".into());
+    }
+    let wave = RampedHalfSine::running_wave(1.0, presets::PULSE_RAMP, job.omega(), BLADES, job.nd)?;
+    let (ko, kb) = (presets::kappa_open(), presets::kappa_bonded());
+    let d = CyclicChain::<BLADES, _, _>::uniform(lugre(kb - ko)?, wave, params(ko))?
+        .with_natural_frequencies(frequencies)?;
+    let u = Uniform {
+        weights: vec![1.0; d.dim()],
+        directions: Vec::new(),
+    };
+    let job = Job {
+        lyapunov: false,
+        ..job
+    };
+    measure(&d, job, len, false, &u)
+}
+
 fn run_with<E: Excitation + Clone>(job: Job, len: &Lengths, wave: E) -> Result<Measured> {
     let (ko, kb) = (presets::kappa_open(), presets::kappa_bonded());
     match job.form {
-        Form::Preset => {
-            let d = CyclicChain::<BLADES, _, _>::uniform(lugre(kb - ko)?, wave, params(ko))?;
-            measure(&d, job, len, false)
-        }
-        Form::NoResidual => {
-            let d = CyclicChain::<BLADES, _, _>::uniform(lugre(kb)?, wave, params(0.0))?;
-            measure(&d, job, len, false)
+        Form::Preset | Form::NoResidual => {
+            let (law, k) = if job.form == Form::Preset {
+                (lugre(kb - ko)?, ko)
+            } else {
+                (lugre(kb)?, 0.0)
+            };
+            let d = CyclicChain::<BLADES, _, _>::uniform(law, wave, params(k))?;
+            let l = d.layout();
+            // every entry weighted (x, ẋ and the bristle deflection z), as in
+            // examples/support/disk.rs
+            let u = Uniform {
+                weights: vec![1.0; l.dim()],
+                directions: uniform_directions(l.dim(), |i| l.position(i), |i| l.velocity(i)),
+            };
+            measure(&d, job, len, false, &u)
         }
         Form::Jenkins => {
             let slider = CoulombStribeck::new(presets::stribeck()?);
             let d = MechanicalSystem::jenkins_ring(BLADES, slider, kb - ko, wave, params(ko))?;
-            measure(&d, job, len, true)
+            // q, q̇ and the slider positions s; the modes and padding get weight 0
+            let mut weights = vec![0.0; d.dim()];
+            for i in 0..BLADES {
+                weights[d.position_index(i)] = 1.0;
+                weights[d.velocity_index(i)] = 1.0;
+                if let Some(s) = d.contact_state_index(i) {
+                    weights[s] = 1.0;
+                }
+            }
+            let u = Uniform {
+                directions: uniform_directions(
+                    d.dim(),
+                    |i| d.position_index(i),
+                    |i| d.velocity_index(i),
+                ),
+                weights,
+            };
+            measure(&d, job, len, true, &u)
         }
     }
 }
 
-fn measure<S: FrictionSystem>(sys: &S, job: Job, len: &Lengths, exact: bool) -> Result<Measured> {
+/// Separation weights and the uniform (0-ND) directions of one model's state.
+///
+/// On a tuned ring the sum `S = Σ x_i` obeys `S″ + 2DS′ + S = Σ F_i` (contact
+/// and coupling forces cancel), an exponent `−D` of every orbit; it is
+/// projected out so that λ₁ measures the contact dynamics
+/// (`LyapunovOptions::project_out`). A relative slider position `s` or bristle
+/// deflection `z` does not change under a uniform shift, so the directions
+/// have only the blades' `x` and `ẋ`.
+struct Uniform {
+    weights: Vec<f64>,
+    directions: Vec<Vec<f64>>,
+}
+
+fn uniform_directions(
+    dim: usize,
+    pos: impl Fn(usize) -> usize,
+    vel: impl Fn(usize) -> usize,
+) -> Vec<Vec<f64>> {
+    let mut x = vec![0.0; dim];
+    let mut v = vec![0.0; dim];
+    for i in 0..BLADES {
+        x[pos(i)] = 1.0;
+        v[vel(i)] = 1.0;
+    }
+    vec![x, v]
+}
+
+fn measure<S: FrictionSystem>(
+    sys: &S,
+    job: Job,
+    len: &Lengths,
+    exact: bool,
+    uniform: &Uniform,
+) -> Result<Measured> {
     let start = std::time::Instant::now();
     let period = TAU / job.omega();
     let mut dopri = Dopri5::new(Tolerances::new(1e-7, 1e-9)?);
@@ -383,10 +489,24 @@ fn measure<S: FrictionSystem>(sys: &S, job: Job, len: &Lengths, exact: bool) -> 
         }
     }
     let power = diss.mean_power();
+    let harmonics = running_wave_harmonics(&disp, len.record_periods, job.nd)?;
     let cycles = group_cycles(&power, &disp, &vel)
         .iter()
         .max()
         .map_or(0, |m| m + 1);
+    let lyapunov = if job.lyapunov && len.lyapunov_periods > 0 {
+        let opts =
+            LyapunovOptions::new((len.lyapunov_periods + len.lyapunov_transient) as f64 * period)
+                .start_time(t2)
+                .transient(len.lyapunov_transient as f64 * period)
+                .interval(period)
+                .separation(super::disk::LYAPUNOV_SEPARATION)
+                .weights(uniform.weights.clone())
+                .project_out(uniform.directions.clone());
+        Some(largest_lyapunov(sys, &mut dopri, &y2, &opts)?.exponent)
+    } else {
+        None
+    };
     Ok(Measured {
         job,
         power,
@@ -394,8 +514,60 @@ fn measure<S: FrictionSystem>(sys: &S, job: Job, len: &Lengths, exact: bool) -> 
         cycles,
         strobe_period: ss.k,
         passive: diss.passive(),
+        lyapunov,
+        harmonics,
         seconds: start.elapsed().as_secs_f64(),
     })
+}
+
+/// Harmonics of the space–time DFT in [`Measured::harmonics`].
+pub const HARMONICS: usize = 4;
+
+/// Space–time DFT of the contact motion: `u[j]` the relative displacement of
+/// contact `j` sampled uniformly over `periods` whole excitation periods (the
+/// last sample, which repeats the first period's start, is dropped). Returns
+/// for `p = 1…HARMONICS` the amplitude `A_p` of the component
+/// `A_p cos(p(ωt + j·2π·ND/N) + φ_p)`: the running wave's own harmonic,
+/// which the `nd`-ND excitation drives at `p·ND` nodal diameters (eq. 13:
+/// `F_j(t) = f(ωt + jΔφ)`). With the forward transform
+/// `X = Σ_j Σ_m u_j(t_m) e^{−i(pωt_m)} e^{−2πi k j/N}`, time bin `p·periods`,
+/// space bin `k = p·ND mod N`: `A_p = 2|X|/(M N)` (`M` samples in time).
+pub fn running_wave_harmonics(
+    u: &[Vec<f64>],
+    periods: usize,
+    nd: usize,
+) -> Result<[f64; HARMONICS]> {
+    use rustfft::num_complex::Complex;
+    use rustfft::FftPlanner;
+    let nc = u.len();
+    let m = u.first().map_or(0, |s| s.len().saturating_sub(1));
+    if nc == 0 || periods == 0 || m < 2 * HARMONICS * periods + 1 {
+        return Err("space–time DFT: too few samples".into());
+    }
+    let mut planner = FftPlanner::<f64>::new();
+    let time = planner.plan_fft_forward(m);
+    let space = planner.plan_fft_forward(nc);
+    // per contact, the time bins p·periods
+    let mut bins = vec![vec![Complex::new(0.0, 0.0); nc]; HARMONICS];
+    let mut buf = vec![Complex::new(0.0, 0.0); m];
+    for (j, uj) in u.iter().enumerate() {
+        if uj.len() != m + 1 {
+            return Err("space–time DFT: contacts sampled differently".into());
+        }
+        for (b, &x) in buf.iter_mut().zip(uj) {
+            *b = Complex::new(x, 0.0);
+        }
+        time.process(&mut buf);
+        for (p, row) in bins.iter_mut().enumerate() {
+            row[j] = buf[(p + 1) * periods];
+        }
+    }
+    let mut out = [0.0; HARMONICS];
+    for (p, row) in bins.iter_mut().enumerate() {
+        space.process(row);
+        out[p] = 2.0 * row[((p + 1) * nd) % nc].norm() / (m * nc) as f64;
+    }
+    Ok(out)
 }
 
 /// The stuck phases as `(start, end)`.
@@ -491,5 +663,44 @@ mod tests {
         let g = [(0.0, 1.0), (1.0, -1.0), (2.0, -1.0), (3.0, 1.0)];
         assert_eq!(below_zero(&g), vec![(0.5, 2.5)]);
         assert_eq!(ordering(&[('b', 1.0), ('c', 3.0), ('d', 2.0)]), "c > d > b");
+    }
+
+    /// Oracle: a synthetic running wave with known harmonics
+    /// `u_j = Σ_p A_p cos(p(ωt + jΔφ) + φ_p)` plus a standing-wave part that
+    /// must not leak into the `(pω, p·ND)` bins.
+    #[test]
+    fn space_time_dft_recovers_a_running_wave() {
+        let (nc, nd, periods, spp) = (30, 2, 3, 64);
+        let amp = [1.5, 0.3, 0.05, 0.01];
+        let phase = [0.3, -1.0, 2.0, 0.7];
+        let dphi = TAU * nd as f64 / nc as f64;
+        let n = periods * spp;
+        let u: Vec<Vec<f64>> = (0..nc)
+            .map(|j| {
+                (0..=n)
+                    .map(|k| {
+                        let th = TAU * k as f64 / spp as f64; // ωt
+                        let wave: f64 = (0..4)
+                            .map(|p| {
+                                let q = (p + 1) as f64;
+                                amp[p] * (q * (th + j as f64 * dphi) + phase[p]).cos()
+                            })
+                            .sum();
+                        // a 2ω standing wave of 5 ND and a mean: other bins
+                        wave + 0.7 * (2.0 * th).cos() * (5.0 * dphi * j as f64).cos() + 0.2
+                    })
+                    .collect()
+            })
+            .collect();
+        let a = running_wave_harmonics(&u, periods, nd).unwrap();
+        for p in 0..4 {
+            assert!(
+                (a[p] - amp[p]).abs() < 1e-12,
+                "p = {}: {} vs {}",
+                p + 1,
+                a[p],
+                amp[p]
+            );
+        }
     }
 }
