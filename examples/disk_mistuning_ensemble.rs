@@ -269,6 +269,9 @@ fn col(k: usize, s: usize) -> usize {
     2 + 4 * k + s
 }
 
+/// One panel: title, y label, the metrics drawn (column, name), case (a) only.
+type PanelSpec = (String, &'static str, Vec<(usize, &'static str)>, bool);
+
 fn figure(cli: &Cli, a: f64, draws: usize, summary: &[Vec<f64>]) -> support::Result<()> {
     let mut fig = Figure::new(2, 3).size(2100, 1300).title(format!(
         "Mistuned disk, seed ensemble of {draws} draws (blade frequencies 1 ± {:.1} %, calibrated on \
@@ -279,7 +282,7 @@ fn figure(cli: &Cli, a: f64, draws: usize, summary: &[Vec<f64>]) -> support::Res
     for nd in [1, 2] {
         let rows: Vec<&Vec<f64>> = summary.iter().filter(|r| r[0] == nd as f64).collect();
         // (title, y label, metrics drawn, case filter)
-        let panels: [(String, &str, Vec<(usize, &str)>, bool); 3] = [
+        let panels: [PanelSpec; 3] = [
             (
                 format!("{nd} ND, case (a) ω/Ω = 1: contact power"),
                 "normalised dissipated power",
