@@ -80,12 +80,93 @@ pub fn table1(cli: &Cli) -> Result<Vec<Row>> {
     Ok(rows)
 }
 
+/// Radial scale of the polar mode-shape plot: blade `i` at angle
+/// `θ_i = 2πi/N`, drawn at radius `1 + POLAR_SCALE·φ_i`.
+const POLAR_SCALE: f64 = 1.6;
+
+/// Angles (rad) where a cyclic sampled shape crosses zero between neighbouring
+/// blades (linear interpolation): the nodal lines' ends on the circumference.
+fn zero_crossings(shape: &[f64]) -> Vec<f64> {
+    let n = shape.len();
+    let step = std::f64::consts::TAU / n as f64;
+    let mut out = Vec::new();
+    for i in 0..n {
+        let (a, b) = (shape[i], shape[(i + 1) % n]);
+        if a == 0.0 {
+            out.push(i as f64 * step);
+        } else if a * b < 0.0 {
+            out.push((i as f64 + a / (a - b)) * step);
+        }
+    }
+    out
+}
+
+/// The two shapes of a pair round the circumference, with their nodal lines.
+fn polar_panel(label: &str, nd: usize, pair: &[&Mode]) -> Panel {
+    let n = presets::BLADES;
+    let step = std::f64::consts::TAU / n as f64;
+    let lim = 1.0 + POLAR_SCALE * 0.42;
+    let mut panel = Panel::new(format!(
+        "{label} {nd} ND round the circumference: radius 1 + {POLAR_SCALE}·φ_i at blade angle 2πi/30; \
+         straight lines: nodal diameters"
+    ))
+    .x_label("x (disk radius = 1)")
+    .y_label("y")
+    .x_range(-lim, lim)
+    .y_range(-lim, lim)
+    .legend(Legend::None);
+    let circle: Vec<(f64, f64)> = (0..=360)
+        .map(|k| {
+            let t = std::f64::consts::TAU * k as f64 / 360.0;
+            (t.cos(), t.sin())
+        })
+        .collect();
+    panel.push(Series::line(circle).color_index(7).dashed());
+    for (k, m) in pair.iter().enumerate() {
+        let pts: Vec<(f64, f64)> = (0..=n)
+            .map(|i| {
+                let r = 1.0 + POLAR_SCALE * m.shape[i % n];
+                let t = i as f64 * step;
+                (r * t.cos(), r * t.sin())
+            })
+            .collect();
+        panel.push(
+            Series::line(pts.clone())
+                .label(["cosine-like shape", "sine-like shape"][k])
+                .color_index(k)
+                .stroke(2),
+        );
+        panel.push(Series::scatter(pts, 4).color_index(k));
+        // one line per diameter: the crossings at θ and θ + π are one nodal line
+        let mut lines: Vec<f64> = zero_crossings(&m.shape)
+            .into_iter()
+            .map(|t| t.rem_euclid(std::f64::consts::PI))
+            .collect();
+        lines.sort_by(f64::total_cmp);
+        lines.dedup_by(|a, b| (*a - *b).abs() < 1e-6);
+        if lines.len() > 1 && lines[lines.len() - 1] - lines[0] > std::f64::consts::PI - 1e-6 {
+            lines.pop(); // θ ≈ π is the line of θ ≈ 0
+        }
+        for t in lines {
+            panel.push(
+                Series::line([
+                    (-lim * t.cos(), -lim * t.sin()),
+                    (lim * t.cos(), lim * t.sin()),
+                ])
+                .color_index(k)
+                .dashed(),
+            );
+        }
+    }
+    panel
+}
+
 /// Fig. 9: mode shapes with 1 and 2 nodal diameters (bonded contacts; the open
 /// ones have the same shapes in a tuned disk).
 pub fn fig09(cli: &Cli) -> Result<()> {
     let (open, bonded) = disk_modes()?;
-    let mut fig = Figure::new(1, 2)
-        .size(1800, 700)
+    let mut fig = Figure::new(2, 2)
+        .size(1800, 1750)
         .title("Fig. 9 — mode shapes of the tuned 30-blade disk with 1 and 2 nodal diameters (degenerate pairs)");
     let mut csv: Vec<[f64; 5]> = Vec::new();
     let (one, two) = (of_nd(&bonded, 1), of_nd(&bonded, 2));
@@ -125,6 +206,9 @@ pub fn fig09(cli: &Cli) -> Result<()> {
             panel.push(Series::scatter(pts, 4).color_index(k));
         }
         fig.push(panel);
+    }
+    for (label, nd, pair) in [("(c)", 1, &one), ("(d)", 2, &two)] {
+        fig.push(polar_panel(label, nd, pair));
     }
     cli.save_csv(
         "fig09_mode_shapes.csv",
