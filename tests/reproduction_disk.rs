@@ -196,3 +196,35 @@ fn two_nd_above_one_nd_in_case_b_with_the_printed_frequency() {
         model_forms::run(Job::new(Form::Preset, Forcing::Pulses, 1, 0.78), &short()).expect("1 ND");
     assert!(two.power_mean() > one.power_mean());
 }
+
+/// The space–time DFT behind the superharmonic claim (docs/reproduction.md):
+/// at ratio 0.575 the contacts of the 1-ND wave under the pulses move more at
+/// `(2ω, 2 ND)` than at the fundamental `(ω, 1 ND)`; under the pure sine the
+/// even harmonics vanish. Oracles: the 2ω term `−(2A/3π) cos 2θ` of the
+/// half-wave rectified sine, and the half-wave symmetry `u(t + T/2) = −u(t)`
+/// that a sine load and an odd friction law impose (odd harmonics only).
+#[test]
+fn second_harmonic_carries_the_superharmonic_peak() {
+    let p: Vec<(Forcing, [f64; model_forms::HARMONICS])> = [Forcing::Pulses, Forcing::Sine]
+        .par_iter()
+        .map(|&f| {
+            let m = model_forms::run(Job::new(Form::Preset, f, 1, 0.575), &short()).expect("run");
+            (f, m.harmonics)
+        })
+        .collect();
+    let pulses = p[0].1;
+    let sine = p[1].1;
+    assert!(
+        pulses[1] > pulses[0],
+        "pulses: A2 = {} not above A1 = {}",
+        pulses[1],
+        pulses[0]
+    );
+    assert!(
+        sine[1] < 1e-6 * sine[0] && sine[3] < 1e-6 * sine[0],
+        "sine: even harmonics {} {} against A1 = {}",
+        sine[1],
+        sine[3],
+        sine[0]
+    );
+}
