@@ -89,6 +89,10 @@ pub struct Fig04 {
 
 /// Fig. 4: Monte-Carlo bifurcation diagram of the friction-damped oscillator,
 /// displacement and velocity, over the subharmonic range of ω.
+fn support_grey() -> super::RGBColor {
+    super::RGBColor(120, 120, 120)
+}
+
 pub fn fig04(cli: &Cli) -> Result<Fig04> {
     let (n, runs, transient, record) = if cli.quick {
         (21, 2, 150.0, 150.0)
@@ -113,12 +117,17 @@ pub fn fig04(cli: &Cli) -> Result<Fig04> {
     )?;
     let crossing = crossing_sliding(presets::oscillator_lugre, lugre_integrator, cli.quick)?;
     let mut rows: Vec<[f64; 6]> = Vec::new();
-    let (mut strobe_x, mut strobe_v, mut zero_x) = (Vec::new(), Vec::new(), Vec::new());
+    // stroboscopic points per run (coloured by run: coexisting attractors)
+    let mut strobe_x = vec![Vec::new(); runs];
+    let mut strobe_v = vec![Vec::new(); runs];
+    let mut zero_x = Vec::new();
     for p in &points {
         for (t, y) in &p.strobe {
             rows.push([p.parameter, p.run as f64, 0.0, *t, y[0], y[1]]);
-            strobe_x.push((p.parameter, y[0]));
-            strobe_v.push((p.parameter, y[1]));
+            if let (Some(sx), Some(sv)) = (strobe_x.get_mut(p.run), strobe_v.get_mut(p.run)) {
+                sx.push((p.parameter, y[0]));
+                sv.push((p.parameter, y[1]));
+            }
         }
         for (_, t, y) in &p.sliding {
             rows.push([p.parameter, p.run as f64, 1.0, *t, y[0], y[1]]);
@@ -133,40 +142,49 @@ pub fn fig04(cli: &Cli) -> Result<Fig04> {
     let mut a = Panel::new("(a) displacement x: stroboscopic and zero-velocity points")
         .x_label("excitation frequency ω/Ω")
         .y_label("displacement x (normalised)")
+        // headroom above the branches for the legend
+        .y_range(-1.8, 2.9)
         .legend(Legend::UpperLeft)
         .series(
             Series::scatter(zero_x, 2)
-                .label("x where ẋ = 0 (sliding points)")
-                .color_index(3)
+                .label("x where ẋ = 0: turning points, and below crossing-sliding also stick (sliding) phases")
+                .color(support_grey())
                 .alpha(0.6),
-        )
-        .series(
-            Series::scatter(strobe_x, 2)
-                .label("x at t = kT (stroboscopic)")
-                .color_index(0),
         );
+    for (run, pts) in strobe_x.into_iter().enumerate() {
+        a.push(
+            Series::scatter(pts, 2)
+                .label(format!(
+                    "x at t = kT (stroboscopic), random start {}",
+                    run + 1
+                ))
+                .color_index(run),
+        );
+    }
     let mut b = Panel::new("(b) velocity ẋ: stroboscopic points")
         .x_label("excitation frequency ω/Ω")
         .y_label("velocity ẋ (normalised)")
         .legend(Legend::UpperLeft)
-        .series(Series::hline(0.0).color_index(7).dashed())
-        .series(
-            Series::scatter(strobe_v, 2)
-                .label("ẋ at t = kT")
-                .color_index(0),
+        .series(Series::hline(0.0).color_index(7).dashed());
+    for (run, pts) in strobe_v.into_iter().enumerate() {
+        b.push(
+            Series::scatter(pts, 2)
+                .label(format!("ẋ at t = kT, random start {}", run + 1))
+                .color_index(run),
         );
+    }
     if let Some(c) = &crossing {
         let w = 0.5 * (c.lower + c.upper);
         a.push(
             Series::vline(w)
                 .label(format!("crossing-sliding ω = {w:.3}"))
-                .color_index(2)
+                .color(super::RGBColor(0, 0, 0))
                 .dashed(),
         );
         b.push(
             Series::vline(w)
                 .label(format!("crossing-sliding ω = {w:.3}"))
-                .color_index(2)
+                .color(super::RGBColor(0, 0, 0))
                 .dashed(),
         );
     }
