@@ -6,7 +6,7 @@
 //! work counters, and the final state.
 //!
 //! ```text
-//! cargo run --release --example b30 -- [--integrator rodas4|rodas4-dense|dopri5]
+//! cargo run --release --example b30 -- [--integrator rodas4|rodas4-dense|ros34pw2|dopri5]
 //!     [--rtol 1e-6] [--atol 1e-9] [--n 30] [--t-end 200] [--omega 1]
 //!     [--repeat 1] [--no-state] [--mechanical]
 //! cargo run --release --features parallel --example b30 -- --sweep 64 --t-end 20
@@ -23,12 +23,14 @@
 //!
 //! `rodas4` solves its linear systems with the block-cyclic-tridiagonal O(N)
 //! elimination the chain's Jacobian structure allows; `rodas4-dense` forces the
-//! dense LU (for comparisons).
+//! dense LU (for comparisons). `ros34pw2` is the Rosenbrock-W method that
+//! reuses its Jacobian and block factorisation (`--jac-age A`: at most A steps
+//! per Jacobian; `--h-ratio Q`: proposed increases below Q keep `h`).
 
 use std::process::ExitCode;
 use std::time::Instant;
 
-use stickslip::integrate::{LinearSolver, Stats};
+use stickslip::integrate::{JacobianReuse, LinearSolver, Ros34pw2, Stats};
 use stickslip::prelude::*;
 use stickslip::system::{Chain, ChainParams, CyclicChain};
 
@@ -45,12 +47,15 @@ struct Args {
     state: bool,
     sweep: usize,
     mechanical: bool,
+    /// `ros34pw2`: Jacobian reuse policy (`--jac-age`, `--h-ratio`).
+    reuse: JacobianReuse,
 }
 
 const USAGE: &str = "b30: the B30 benchmark (cyclic LuGre chain) as one JSON line
 
-usage: b30 [--integrator rodas4|rodas4-dense|dopri5] [--rtol R] [--atol A]
+usage: b30 [--integrator rodas4|rodas4-dense|ros34pw2|dopri5] [--rtol R] [--atol A]
            [--n N] [--t-end T] [--omega W] [--repeat K] [--no-state] [--mechanical]
+           [--jac-age A] [--h-ratio Q]   (ros34pw2: Jacobian reuse policy)
        b30 --sweep K [--t-end T]      (feature `parallel`: K runs, 1 thread vs all)
 
 defaults: rodas4, rtol 1e-6, atol 1e-9, N 30, T 200, omega 1, K 1";
@@ -67,6 +72,7 @@ fn parse() -> Result<Option<Args>, String> {
         state: true,
         sweep: 0,
         mechanical: false,
+        reuse: JacobianReuse::default(),
     };
     let mut it = std::env::args().skip(1);
     while let Some(flag) = it.next() {
@@ -89,6 +95,8 @@ fn parse() -> Result<Option<Args>, String> {
             "--no-state" => a.state = false,
             "--mechanical" => a.mechanical = true,
             "--sweep" => a.sweep = num("--sweep", value("--sweep")?)?,
+            "--jac-age" => a.reuse.max_age = num("--jac-age", value("--jac-age")?)?,
+            "--h-ratio" => a.reuse.h_ratio = num("--h-ratio", value("--h-ratio")?)?,
             other => return Err(format!("unknown argument '{other}'\n\n{USAGE}")),
         }
     }
@@ -107,6 +115,10 @@ fn run_once<S: OdeJacobian>(sys: &S, a: &Args) -> stickslip::Result<(Vec<f64>, S
             let mut r = Rodas4::new(tol).with_linear_solver(LinearSolver::Dense);
             solve(sys, &mut r, &y0, (0.0, a.t_end), &opts)?
         }
+        "ros34pw2" => {
+            let mut w = Ros34pw2::new(tol).with_reuse(a.reuse)?;
+            solve(sys, &mut w, &y0, (0.0, a.t_end), &opts)?
+        }
         "dopri5" => {
             // the explicit reference on the stiff B30 on purpose: no stiffness stop
             let mut d = Dopri5::new(tol).stiffness_test(None);
@@ -118,7 +130,7 @@ fn run_once<S: OdeJacobian>(sys: &S, a: &Args) -> stickslip::Result<(Vec<f64>, S
                 reason: if other.is_empty() {
                     "empty name"
                 } else {
-                    "use rodas4, rodas4-dense or dopri5"
+                    "use rodas4, rodas4-dense, ros34pw2 or dopri5"
                 },
             })
         }

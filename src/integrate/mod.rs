@@ -6,7 +6,9 @@
 //!   4th-order continuous extension of Hairer, Nørsett & Wanner;
 //! * [`Rodas4`] — implicit, L-stable Rosenbrock method of order 4(3) for stiff
 //!   problems (LuGre with large bristle stiffness), using the analytic Jacobian
-//!   of [`OdeJacobian`](crate::system::OdeJacobian).
+//!   of [`OdeJacobian`](crate::system::OdeJacobian);
+//! * [`Ros34pw2`] — L-stable Rosenbrock-W method of order 3(2) (Rang &
+//!   Angermann 2005) that reuses one Jacobian and factorisation over many steps.
 //!
 //! Every integrator steps exactly onto the kinks of the excitation
 //! ([`OdeSystem::next_kink`]) and onto the stop time. Events (zero crossings of
@@ -38,6 +40,7 @@ mod driver;
 pub(crate) mod linalg;
 mod rk4;
 mod rosenbrock;
+mod rosenbrock_w;
 
 pub use block_lu::{BlockTridiagonalLu, GROWTH_LIMIT};
 pub use dopri5::{Dopri5, DEFAULT_STIFF_LIMIT};
@@ -47,6 +50,7 @@ pub use driver::{
 };
 pub use rk4::Rk4;
 pub use rosenbrock::{LinearSolver, Rodas4};
+pub use rosenbrock_w::{JacobianReuse, Ros34pw2};
 
 use crate::error::{positive, Error, Result};
 use crate::system::OdeSystem;
