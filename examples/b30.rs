@@ -6,7 +6,7 @@
 //! work counters, and the final state.
 //!
 //! ```text
-//! cargo run --release --example b30 -- [--integrator rodas4|rodas4-dense|ros34pw2|dopri5]
+//! cargo run --release --example b30 -- [--integrator rodas4|rodas4-dense|rodas5p|ros34pw2|dopri5]
 //!     [--rtol 1e-6] [--atol 1e-9] [--n 30] [--t-end 200] [--omega 1]
 //!     [--repeat 1] [--no-state] [--mechanical]
 //! cargo run --release --features parallel --example b30 -- --sweep 64 --t-end 20
@@ -23,14 +23,15 @@
 //!
 //! `rodas4` solves its linear systems with the block-cyclic-tridiagonal O(N)
 //! elimination the chain's Jacobian structure allows; `rodas4-dense` forces the
-//! dense LU (for comparisons). `ros34pw2` is the Rosenbrock-W method that
+//! dense LU (for comparisons). `rodas5p` is the order-5 Rosenbrock method
+//! (Steinebach 2023) for tight tolerances. `ros34pw2` is the Rosenbrock-W method that
 //! reuses its Jacobian and block factorisation (`--jac-age A`: at most A steps
 //! per Jacobian; `--h-ratio Q`: proposed increases below Q keep `h`).
 
 use std::process::ExitCode;
 use std::time::Instant;
 
-use stickslip::integrate::{JacobianReuse, LinearSolver, Ros34pw2, Stats};
+use stickslip::integrate::{JacobianReuse, LinearSolver, Rodas5p, Ros34pw2, Stats};
 use stickslip::prelude::*;
 use stickslip::system::{Chain, ChainParams, CyclicChain};
 
@@ -53,7 +54,7 @@ struct Args {
 
 const USAGE: &str = "b30: the B30 benchmark (cyclic LuGre chain) as one JSON line
 
-usage: b30 [--integrator rodas4|rodas4-dense|ros34pw2|dopri5] [--rtol R] [--atol A]
+usage: b30 [--integrator rodas4|rodas4-dense|rodas5p|ros34pw2|dopri5] [--rtol R] [--atol A]
            [--n N] [--t-end T] [--omega W] [--repeat K] [--no-state] [--mechanical]
            [--jac-age A] [--h-ratio Q]   (ros34pw2: Jacobian reuse policy)
        b30 --sweep K [--t-end T]      (feature `parallel`: K runs, 1 thread vs all)
@@ -115,6 +116,7 @@ fn run_once<S: OdeJacobian>(sys: &S, a: &Args) -> stickslip::Result<(Vec<f64>, S
             let mut r = Rodas4::new(tol).with_linear_solver(LinearSolver::Dense);
             solve(sys, &mut r, &y0, (0.0, a.t_end), &opts)?
         }
+        "rodas5p" => solve(sys, &mut Rodas5p::new(tol), &y0, (0.0, a.t_end), &opts)?,
         "ros34pw2" => {
             let mut w = Ros34pw2::new(tol).with_reuse(a.reuse)?;
             solve(sys, &mut w, &y0, (0.0, a.t_end), &opts)?
@@ -130,7 +132,7 @@ fn run_once<S: OdeJacobian>(sys: &S, a: &Args) -> stickslip::Result<(Vec<f64>, S
                 reason: if other.is_empty() {
                     "empty name"
                 } else {
-                    "use rodas4, rodas4-dense, ros34pw2 or dopri5"
+                    "use rodas4, rodas4-dense, rodas5p, ros34pw2 or dopri5"
                 },
             })
         }

@@ -7,6 +7,8 @@
 //! * [`Rodas4`] — implicit, L-stable Rosenbrock method of order 4(3) for stiff
 //!   problems (LuGre with large bristle stiffness), using the analytic Jacobian
 //!   of [`OdeJacobian`](crate::system::OdeJacobian);
+//! * [`Rodas5p`] — L-stable Rosenbrock method of order 5(4) (Steinebach 2023)
+//!   for tight tolerances;
 //! * [`Ros34pw2`] — L-stable Rosenbrock-W method of order 3(2) (Rang &
 //!   Angermann 2005) that reuses one Jacobian and factorisation over many steps.
 //!
@@ -40,6 +42,7 @@ mod driver;
 pub(crate) mod linalg;
 mod rk4;
 mod rosenbrock;
+mod rodas5p;
 mod rosenbrock_w;
 
 pub use block_lu::{BlockTridiagonalLu, GROWTH_LIMIT};
@@ -50,6 +53,7 @@ pub use driver::{
 };
 pub use rk4::Rk4;
 pub use rosenbrock::{LinearSolver, Rodas4};
+pub use rodas5p::Rodas5p;
 pub use rosenbrock_w::{JacobianReuse, Ros34pw2};
 
 use crate::error::{positive, Error, Result};
