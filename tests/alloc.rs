@@ -1,5 +1,5 @@
 //! No allocation in the step loop: after warm-up, Rodas4 (block and dense
-//! linear solver) and Dopri5 take steps on the 30-blade B30 chain without a
+//! linear solver), Ros34pw2, Rodas5p and Dopri5 take steps on the 30-blade B30 chain without a
 //! single heap allocation, counted by an instrumented global allocator; a
 //! 200-dof dense `MechanicalSystem` with 10 Jenkins contacts solves (mode
 //! switches included) without allocating per step.
@@ -9,7 +9,7 @@
 use std::alloc::System;
 
 use stats_alloc::{Region, StatsAlloc, INSTRUMENTED_SYSTEM};
-use stickslip::integrate::LinearSolver;
+use stickslip::integrate::{LinearSolver, Rodas5p, Ros34pw2};
 use stickslip::prelude::*;
 use stickslip::system::{Chain, ChainParams, Contact, CyclicChain, Matrices, MechanicalSystem};
 
@@ -76,6 +76,16 @@ fn no_allocation_per_step_after_warm_up() -> Result<()> {
     let mut dense = Rodas4::new(tol).with_linear_solver(LinearSolver::Dense);
     let (n, t) = allocations_while_stepping(&b30, &mut dense, 100, 500)?;
     assert_eq!(n, 0, "Rodas4 (dense LU) allocated {n} times up to t = {t}");
+
+    // the Rosenbrock-W method (reused Jacobians and factorisations) and Rodas5P
+    let mut w = Ros34pw2::new(tol);
+    let (n, t) = allocations_while_stepping(&b30, &mut w, 100, 3000)?;
+    assert!(w.uses_block_solver());
+    assert_eq!(n, 0, "Ros34pw2 (block solver) allocated {n} times up to t = {t}");
+    let mut r5 = Rodas5p::new(tol);
+    let (n, t) = allocations_while_stepping(&b30, &mut r5, 100, 3000)?;
+    assert!(r5.uses_block_solver());
+    assert_eq!(n, 0, "Rodas5p (block solver) allocated {n} times up to t = {t}");
 
     // B30 is stiff for Dopri5 (σ0 = 10⁴): the stiffness test would stop it
     let mut dopri = Dopri5::new(tol).stiffness_test(None);
