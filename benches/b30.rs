@@ -1,6 +1,8 @@
 //! Criterion benches of the B30 case (docs/performance.md): the right-hand
 //! side, the Jacobian (dense and block), the block factorisation and solve,
-//! one implicit step (block and dense linear algebra), B30 over t ∈ [0, 20],
+//! one implicit step (block and dense linear algebra; Rodas5P and the
+//! Rosenbrock-W method Ros34pw2 with a fresh and a reused factorisation),
+//! B30 over t ∈ [0, 20] (Rodas4, Rodas5P, Ros34pw2),
 //! and the N-scaling series.
 //!
 //! ```text
@@ -13,7 +15,7 @@ use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughput};
 use nalgebra::DMatrix;
-use stickslip::integrate::{BlockTridiagonalLu, LinearSolver};
+use stickslip::integrate::{BlockTridiagonalLu, LinearSolver, Rodas5p, Ros34pw2};
 use stickslip::prelude::*;
 use stickslip::system::{BlockTridiagonal, Chain, ChainParams, CyclicChain};
 
@@ -133,6 +135,37 @@ fn one_step(c: &mut Criterion) {
         });
     }
     g.finish();
+    // the new schemes, one step each from the same state (block LU)
+    let mut g = c.benchmark_group("scheme_step");
+    let mut r5 = Rodas5p::new(tol()).with_initial_step(1e-3).expect("h0");
+    Integrator::init(&mut r5, &sys, t, &y, t + 1.0).expect("init");
+    g.bench_function("rodas5p", |b| {
+        b.iter_batched_ref(
+            || r5.clone(),
+            |r| Integrator::step(r, &sys),
+            BatchSize::SmallInput,
+        )
+    });
+    // Ros34pw2 at a fixed h = 1e-4: the first step evaluates the Jacobian and
+    // factors, the second reuses both (the kernel a W-method saves)
+    let mut w = Ros34pw2::fixed_step(1e-4).expect("h");
+    Integrator::init(&mut w, &sys, t, &y, t + 1.0).expect("init");
+    g.bench_function("ros34pw2_fresh", |b| {
+        b.iter_batched_ref(
+            || w.clone(),
+            |r| Integrator::step(r, &sys),
+            BatchSize::SmallInput,
+        )
+    });
+    Integrator::step(&mut w, &sys).expect("step");
+    g.bench_function("ros34pw2_reused", |b| {
+        b.iter_batched_ref(
+            || w.clone(),
+            |r| Integrator::step(r, &sys),
+            BatchSize::SmallInput,
+        )
+    });
+    g.finish();
 }
 
 fn b30_span(c: &mut Criterion) {
@@ -152,6 +185,12 @@ fn b30_span(c: &mut Criterion) {
             })
         });
     }
+    g.bench_function("rodas5p", |b| {
+        b.iter(|| solve(&sys, &mut Rodas5p::new(tol()), &y0, (0.0, 20.0), &opts).expect("B30"))
+    });
+    g.bench_function("ros34pw2", |b| {
+        b.iter(|| solve(&sys, &mut Ros34pw2::new(tol()), &y0, (0.0, 20.0), &opts).expect("B30"))
+    });
     g.finish();
 }
 

@@ -81,11 +81,17 @@ fn no_allocation_per_step_after_warm_up() -> Result<()> {
     let mut w = Ros34pw2::new(tol);
     let (n, t) = allocations_while_stepping(&b30, &mut w, 100, 3000)?;
     assert!(w.uses_block_solver());
-    assert_eq!(n, 0, "Ros34pw2 (block solver) allocated {n} times up to t = {t}");
+    assert_eq!(
+        n, 0,
+        "Ros34pw2 (block solver) allocated {n} times up to t = {t}"
+    );
     let mut r5 = Rodas5p::new(tol);
     let (n, t) = allocations_while_stepping(&b30, &mut r5, 100, 3000)?;
     assert!(r5.uses_block_solver());
-    assert_eq!(n, 0, "Rodas5p (block solver) allocated {n} times up to t = {t}");
+    assert_eq!(
+        n, 0,
+        "Rodas5p (block solver) allocated {n} times up to t = {t}"
+    );
 
     // B30 is stiff for Dopri5 (σ0 = 10⁴): the stiffness test would stop it
     let mut dopri = Dopri5::new(tol).stiffness_test(None);

@@ -15,7 +15,12 @@ fn orders(errs: &[f64]) -> Vec<f64> {
     errs.windows(2).map(|w| (w[0] / w[1]).log2()).collect()
 }
 
-fn run<S: OdeJacobian>(solver: &mut dyn Integrator<S>, sys: &S, y0: &[f64], t_end: f64) -> Vec<f64> {
+fn run<S: OdeJacobian>(
+    solver: &mut dyn Integrator<S>,
+    sys: &S,
+    y0: &[f64],
+    t_end: f64,
+) -> Vec<f64> {
     solver.init(sys, 0.0, y0, t_end).expect("valid start");
     while solver.t() < t_end {
         solver.step(sys).expect("step");
@@ -135,7 +140,10 @@ fn dense_output_is_of_order_four() {
         errs.push(worst);
     }
     let p = orders(&errs);
-    println!("Rodas5P dense output: local errors {}, exponents {p:.3?}", sci(&errs));
+    println!(
+        "Rodas5P dense output: local errors {}, exponents {p:.3?}",
+        sci(&errs)
+    );
     for q in &p[1..] {
         assert!(*q >= 4.5, "local dense error exponent {q} (expected ≈ 5)");
     }
@@ -170,7 +178,8 @@ fn van_der_pol_mu_1000_matches_hairer_reference() {
     ];
     let mut r = Rodas5p::new(Tolerances::new(1e-9, 1e-11).unwrap());
     let r: &mut dyn Integrator<VanDerPol> = &mut r;
-    r.init(&VanDerPol, 0.0, &[2.0, 0.0], reference[0].0).unwrap();
+    r.init(&VanDerPol, 0.0, &[2.0, 0.0], reference[0].0)
+        .unwrap();
     for (t_stop, lit) in reference {
         if r.t() > 0.0 {
             r.set_stop_time(t_stop).unwrap();
@@ -179,8 +188,14 @@ fn van_der_pol_mu_1000_matches_hairer_reference() {
             r.step(&VanDerPol).unwrap();
         }
         let y = r.state();
-        let rel = [((y[0] - lit[0]) / lit[0]).abs(), ((y[1] - lit[1]) / lit[1]).abs()];
-        println!("Rodas5P Van der Pol t = {t_stop}: rel. errors {}", sci(&rel));
+        let rel = [
+            ((y[0] - lit[0]) / lit[0]).abs(),
+            ((y[1] - lit[1]) / lit[1]).abs(),
+        ];
+        println!(
+            "Rodas5P Van der Pol t = {t_stop}: rel. errors {}",
+            sci(&rel)
+        );
         assert!(rel[0] < 1e-6 && rel[1] < 1e-5, "t = {t_stop}: {rel:?}");
     }
     println!("{:?}", r.stats());

@@ -101,9 +101,15 @@ fn order_three_with_exact_wrong_and_frozen_jacobians() {
             errs.push((y[0] - exact).abs());
         }
         let p = orders(&errs);
-        println!("Riccati, W = {scale}·J, age {age}: errors {}, orders {p:.3?}", sci(&errs));
+        println!(
+            "Riccati, W = {scale}·J, age {age}: errors {}, orders {p:.3?}",
+            sci(&errs)
+        );
         for q in &p[1..] {
-            assert!((2.7..=3.5).contains(q), "scale {scale}, age {age}: order {q}");
+            assert!(
+                (2.7..=3.5).contains(q),
+                "scale {scale}, age {age}: order {q}"
+            );
         }
     }
 }
@@ -122,7 +128,10 @@ fn non_autonomous_order_three_without_time_derivative() {
             errs.push((y[0] - exact).abs());
         }
         let p = orders(&errs);
-        println!("forced, W = {scale}·J: errors {}, orders {p:.3?}", sci(&errs));
+        println!(
+            "forced, W = {scale}·J: errors {}, orders {p:.3?}",
+            sci(&errs)
+        );
         for q in &p[1..] {
             assert!((2.7..=3.6).contains(q), "scale {scale}: order {q}");
         }
@@ -148,7 +157,10 @@ fn hermite_dense_output_is_of_order_three() {
         assert_eq!(out[0], w.state()[0]);
     }
     let p = orders(&errs);
-    println!("dense output midpoint errors {}, local orders {p:.3?}", sci(&errs));
+    println!(
+        "dense output midpoint errors {}, local orders {p:.3?}",
+        sci(&errs)
+    );
     for q in &p {
         assert!(*q >= 3.6, "local dense error exponent {q} (expected ≈ 4)");
     }

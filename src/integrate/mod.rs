@@ -41,8 +41,8 @@ mod dopri5;
 mod driver;
 pub(crate) mod linalg;
 mod rk4;
-mod rosenbrock;
 mod rodas5p;
+mod rosenbrock;
 mod rosenbrock_w;
 
 pub use block_lu::{BlockTridiagonalLu, GROWTH_LIMIT};
@@ -52,8 +52,8 @@ pub use driver::{
     Trajectory, DEFAULT_MAX_OUTPUT, DEFAULT_MAX_STEPS,
 };
 pub use rk4::Rk4;
-pub use rosenbrock::{LinearSolver, Rodas4};
 pub use rodas5p::Rodas5p;
+pub use rosenbrock::{LinearSolver, Rodas4};
 pub use rosenbrock_w::{JacobianReuse, Ros34pw2};
 
 use crate::error::{positive, Error, Result};

@@ -93,6 +93,7 @@ struct Tableau {
 }
 
 impl Tableau {
+    #[allow(clippy::needless_range_loop)] // index notation of the tableau algebra
     fn ros34pw2() -> Self {
         // Γ⁻¹ by forward substitution (Γ lower triangular)
         let mut inv = [[0.0; S]; S];
@@ -457,7 +458,10 @@ impl Ros34pw2 {
         let mut sum = 0.0;
         let [u1, u2, u3, u4] = &self.u;
         for i in 0..self.y.len() {
-            let y1 = self.y[i] + tab.m[0] * u1[i] + tab.m[1] * u2[i] + tab.m[2] * u3[i]
+            let y1 = self.y[i]
+                + tab.m[0] * u1[i]
+                + tab.m[1] * u2[i]
+                + tab.m[2] * u3[i]
                 + tab.m[3] * u4[i];
             let e = tab.e[0] * u1[i] + tab.e[1] * u2[i] + tab.e[2] * u3[i] + tab.e[3] * u4[i];
             self.y_new[i] = y1;
@@ -712,6 +716,7 @@ impl Stepper for Ros34pw2 {
     /// Cubic Hermite interpolation of `(y_prev, F_prev)` and `(y, F)`
     /// (order 3). After a [`Integrator::jump`] the end slope is that of the
     /// state before the jump.
+    #[allow(clippy::needless_range_loop)] // four arrays at the same index
     fn interpolate(&self, t: f64, out: &mut [f64]) -> Result<()> {
         if !self.ready {
             return Err(Error::NotInitialised {
