@@ -6,7 +6,11 @@
 //!   4th-order continuous extension of Hairer, Nørsett & Wanner;
 //! * [`Rodas4`] — implicit, L-stable Rosenbrock method of order 4(3) for stiff
 //!   problems (LuGre with large bristle stiffness), using the analytic Jacobian
-//!   of [`OdeJacobian`](crate::system::OdeJacobian).
+//!   of [`OdeJacobian`](crate::system::OdeJacobian);
+//! * [`Rodas5p`] — L-stable Rosenbrock method of order 5(4) (Steinebach 2023)
+//!   for tight tolerances;
+//! * [`Ros34pw2`] — L-stable Rosenbrock-W method of order 3(2) (Rang &
+//!   Angermann 2005) that reuses one Jacobian and factorisation over many steps.
 //!
 //! Every integrator steps exactly onto the kinks of the excitation
 //! ([`OdeSystem::next_kink`]) and onto the stop time. Events (zero crossings of
@@ -37,7 +41,9 @@ mod dopri5;
 mod driver;
 pub(crate) mod linalg;
 mod rk4;
+mod rodas5p;
 pub(crate) mod rosenbrock;
+mod rosenbrock_w;
 
 pub use block_lu::{BlockTridiagonalLu, GROWTH_LIMIT};
 pub use dopri5::{Dopri5, DEFAULT_STIFF_LIMIT};
@@ -46,7 +52,9 @@ pub use driver::{
     Trajectory, DEFAULT_MAX_OUTPUT, DEFAULT_MAX_STEPS,
 };
 pub use rk4::Rk4;
+pub use rodas5p::Rodas5p;
 pub use rosenbrock::{LinearSolver, Rodas4};
+pub use rosenbrock_w::{JacobianReuse, Ros34pw2};
 
 use crate::error::{positive, Error, Result};
 use crate::system::OdeSystem;
