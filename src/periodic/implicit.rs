@@ -232,9 +232,10 @@ struct Work {
 ///
 /// Use it wherever the periodic functions take an integrator ([`super::shoot`],
 /// [`super::monodromy`], [`super::OrbitFamily`]) for stiff systems (LuGre
-/// chains) that an explicit integrator cannot take; hybrid systems (mode
-/// guards) work too (the saltation matrices are applied by the
-/// [`Variational`] system at the switches).
+/// chains) that an explicit integrator cannot take. Hybrid systems (mode
+/// guards) go through the same driver calls (`retake` onto the switch,
+/// `jump` with the [`Variational`] system's saltation), but that path is not
+/// tested yet.
 ///
 /// ```
 /// use nalgebra::DMatrix;
