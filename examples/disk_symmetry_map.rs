@@ -953,7 +953,7 @@ fn outputs(
             .x_label(format!("excitation frequency ω/Ω_{nd}ND,open"))
             .y_label("normal load ratio n0 = N0/A")
             .x_range(0.42, 1.08)
-            .y_range(0.0, 9.6)
+            .y_range(0.0, 12.0)
             .legend(Legend::UpperLeft);
         for (c, name) in CODE_NAMES.iter().enumerate() {
             let pts: Vec<(f64, f64)> = rows
