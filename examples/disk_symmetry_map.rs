@@ -390,7 +390,7 @@ fn chord(
         let y_try: Vec<f64> = y.iter().zip(delta.iter()).map(|(a, b)| a + b).collect();
         let r_try = residual(&y_try)?;
         let rn_try = norm(&r_try);
-        if !(rn_try < 0.9 * rn) {
+        if rn_try.is_nan() || rn_try >= 0.9 * rn {
             break;
         }
         (y, r, rn) = (y_try, r_try, rn_try);
@@ -599,7 +599,7 @@ fn run_start(
                 .iter()
                 .zip(&shifted)
                 .enumerate()
-                .filter(|(k, _)| k % STRIDE == 0)
+                .filter(|(k, _)| k.is_multiple_of(STRIDE))
                 .fold(0.0f64, |m, (_, (a, b))| m.max((a - b).abs()));
             if ss.k == Some(1) && defect <= 1e-3 * amp.iter().fold(0.0f64, |m, &a| m.max(a)) {
                 "symmetric"

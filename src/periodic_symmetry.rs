@@ -129,7 +129,7 @@ impl RotatingWave {
         let shift = solutions
             .iter()
             .copied()
-            .find(|s| s % g == 0)
+            .find(|s| s.is_multiple_of(g))
             .or_else(|| solutions.first().copied())
             .ok_or(Error::InvalidParameter {
                 name: "nodal_diameter",
@@ -167,7 +167,7 @@ impl RotatingWave {
     }
     /// Whether `μ = ν^{N/g}` holds without a phase (`g | s`).
     pub fn phase_free(&self) -> bool {
-        self.shift % self.g == 0
+        self.shift.is_multiple_of(self.g)
     }
     /// The reduced time `τ = gT/N` for the forcing period `period`.
     pub fn time_shift(&self, period: f64) -> f64 {
