@@ -1229,8 +1229,5 @@ where
 // ---------------------------------------------------------------------------
 // Discrete rotating waves (reduced shooting of the cyclically symmetric orbit
 // of a tuned chain under a running wave): src/periodic/symmetry.rs.
-mod symmetry;
-// of a tuned chain under a running wave): src/periodic_symmetry.rs.
-#[path = "periodic_symmetry.rs"]
 pub mod symmetry;
 pub use symmetry::{shoot_rotating_wave, RotatingWave, SymmetricOrbit};
