@@ -1188,7 +1188,8 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
             self.system.damping(),
             self.system.stiffness(),
         );
-        let (cos, sin): (fn((f64, f64)) -> f64, fn((f64, f64)) -> f64) = (|r| r.1, |r| r.0);
+        let cos: fn((f64, f64)) -> f64 = |r| r.1;
+        let sin: fn((f64, f64)) -> f64 = |r| r.0;
         cy.lin = (0..m)
             .map(|b| match self.layout[b] {
                 Coefficient::Mean => vec![block(kk, b, |_| 1.0)],
