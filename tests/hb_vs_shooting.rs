@@ -71,10 +71,8 @@ fn duffing_hb(h: usize) -> Result<HarmonicBalance<Arctangent, Zero>> {
     let m = Matrices::diagonal(&[1.0], &[C], &[1.0])?;
     let sys: MechanicalSystem<Arctangent, Zero> = MechanicalSystem::new(m, vec![], Zero)?;
     let forcing = HarmonicForcing::new().cosine(1, vec![FORCE])?;
-    Ok(
-        HarmonicBalance::new(sys, forcing, Harmonics::up_to(h)?, 4 * (2 * h + 1))?
-            .with_nonlinearity(vec![(0, 1.0)], Box::new(CubicSpring::new(KAPPA)?))?,
-    )
+    HarmonicBalance::new(sys, forcing, Harmonics::up_to(h)?, 4 * (2 * h + 1))?
+        .with_nonlinearity(vec![(0, 1.0)], Box::new(CubicSpring::new(KAPPA)?))
 }
 
 /// `q(t)`, `q̇(t)` of dof `dof` from the HB coefficients.
