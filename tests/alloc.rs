@@ -4,7 +4,11 @@
 //! 200-dof dense `MechanicalSystem` with 10 Jenkins contacts solves (mode
 //! switches included) without allocating per step.
 //!
-//! One test only: the counter is global, so concurrent tests would pollute it.
+//! The counter is global, so no other thread may run while it counts: this
+//! file has no test harness (`harness = false` in Cargo.toml; libtest's main
+//! thread allocates, e.g. for its "running for over 60 seconds" notice, which
+//! polluted the count on a loaded machine). `main` runs the one check and
+//! fails the test by returning an error or panicking on an assertion.
 
 use std::alloc::System;
 
@@ -47,7 +51,12 @@ fn allocations_while_stepping<S: OdeSystem, I: Integrator<S>>(
     Ok((change.allocations + change.reallocations, integ.t()))
 }
 
-#[test]
+fn main() -> Result<()> {
+    no_allocation_per_step_after_warm_up()?;
+    println!("alloc: no allocation per step after warm-up: ok");
+    Ok(())
+}
+
 fn no_allocation_per_step_after_warm_up() -> Result<()> {
     // the counter sees allocations (a negative control)
     let region = Region::new(GLOBAL);
