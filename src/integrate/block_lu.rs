@@ -22,6 +22,7 @@
 // iterator chains would obscure them and do not make them faster.
 #![allow(clippy::needless_range_loop)]
 
+use super::condensed::Condensed;
 use crate::error::{Error, Result};
 use crate::system::{BlockTridiagonal, JacobianStructure};
 
@@ -57,6 +58,12 @@ type Blk<const B: usize> = [[f64; B]; B];
 #[derive(Debug, Clone)]
 pub struct BlockTridiagonalLu {
     inner: Inner,
+    /// The velocity condensation of chain matrices (block sizes 2 and 3).
+    condensed: Option<Condensed>,
+    /// Whether [`Self::factor_shifted`] may use `condensed`.
+    condense: bool,
+    /// Whether the last successful factorisation is the condensed one.
+    condensed_active: bool,
 }
 
 #[derive(Debug, Clone)]
@@ -113,7 +120,60 @@ impl BlockTridiagonalLu {
                 })
             }
         };
-        Ok(Self { inner })
+        Ok(Self {
+            inner,
+            condensed: Condensed::new(block, blocks, cyclic),
+            condense: true,
+            condensed_active: false,
+        })
+    }
+
+    /// Allows (`true`, the default) or forbids the velocity condensation of
+    /// chain matrices in [`Self::factor_shifted`] (for comparisons: the
+    /// block elimination then factors every matrix).
+    ///
+    /// A matrix of block size 2 or 3 whose entries have the sparsity of a
+    /// chain's iteration matrix (kinematic row `ẋ_i = v_i`; internal state
+    /// `z_i` of the contact between bodies `i` and `i + 1` driven by `v_i`,
+    /// `v_{i+1}` and `z_i`; no coupling of `v_i` to `z_{i+1}`) is factored by
+    /// eliminating the displacements and internal states exactly and solving
+    /// the remaining scalar (cyclic) tridiagonal system for the velocities:
+    /// about a tenth of the block elimination's work. Any other matrix, or a
+    /// condensation whose pivots are zero or grow beyond [`GROWTH_LIMIT`],
+    /// falls back to the block elimination.
+    ///
+    /// ```
+    /// use stickslip::integrate::BlockTridiagonalLu;
+    /// use stickslip::system::BlockTridiagonal;
+    /// // two bodies per block row (x, v): ẋ_i = v_i, v̇_i = −x_i − (2 v_i − v_{i−1} − v_{i+1})
+    /// let mut a = BlockTridiagonal::new(2, 4, true)?;
+    /// for i in 0..4 {
+    ///     *a.entry_mut(2 * i, 2 * i + 1).expect("x row") = 1.0;
+    ///     *a.entry_mut(2 * i + 1, 2 * i).expect("v row") = -1.0;
+    ///     *a.entry_mut(2 * i + 1, 2 * i + 1).expect("v row") = -2.0;
+    ///     *a.entry_mut(2 * i + 1, 2 * ((i + 1) % 4) + 1).expect("upper") = 1.0;
+    ///     *a.entry_mut(2 * i + 1, 2 * ((i + 3) % 4) + 1).expect("lower") = 1.0;
+    /// }
+    /// let mut lu = BlockTridiagonalLu::new(a.structure())?;
+    /// lu.factor_shifted(1.0, &a)?;
+    /// assert!(lu.is_condensed());
+    /// // (I − A)·(1, 0, 1, 0, …) = (1, 1, 1, 1, …)
+    /// let mut x = vec![1.0; 8];
+    /// lu.solve(&mut x)?;
+    /// assert!(x.chunks(2).all(|p| (p[0] - 1.0).abs() < 1e-15 && p[1].abs() < 1e-15));
+    /// lu.set_condensation(false);
+    /// lu.factor_shifted(1.0, &a)?;
+    /// assert!(!lu.is_condensed());
+    /// # Ok::<(), stickslip::Error>(())
+    /// ```
+    pub fn set_condensation(&mut self, allow: bool) {
+        self.condense = allow;
+    }
+
+    /// Whether the last successful [`Self::factor_shifted`] used the velocity
+    /// condensation (see [`Self::set_condensation`]).
+    pub fn is_condensed(&self) -> bool {
+        self.condensed_active
     }
 
     /// The structure these factors are for.
@@ -140,6 +200,15 @@ impl BlockTridiagonalLu {
                 expected: self.structure().dim().unwrap_or(0),
                 found: a.dim(),
             });
+        }
+        self.condensed_active = false;
+        if self.condense {
+            if let Some(c) = self.condensed.as_mut() {
+                if c.factor(shift, a) {
+                    self.condensed_active = true;
+                    return Ok(());
+                }
+            }
         }
         let ok = dispatch!(&mut self.inner, c => c.factor(shift, a));
         if ok {
@@ -170,7 +239,10 @@ impl BlockTridiagonalLu {
     /// [`Self::solve`] without the length check (`rhs.len()` is the dimension).
     #[inline]
     pub(crate) fn solve_in_place(&self, rhs: &mut [f64]) {
-        dispatch!(&self.inner, c => c.solve(rhs))
+        match (&self.condensed, self.condensed_active) {
+            (Some(c), true) => c.solve(rhs),
+            _ => dispatch!(&self.inner, c => c.solve(rhs)),
+        }
     }
 
     /// Solves for `rhs.len() / dim` right-hand sides stored one after the
@@ -181,6 +253,12 @@ impl BlockTridiagonalLu {
     pub(crate) fn solve_many_in_place(&self, rhs: &mut [f64]) {
         let dim = self.structure().dim().unwrap_or(0);
         if dim == 0 {
+            return;
+        }
+        if let (Some(c), true) = (&self.condensed, self.condensed_active) {
+            for one in rhs.chunks_exact_mut(dim) {
+                c.solve(one);
+            }
             return;
         }
         let mut quads = rhs.chunks_exact_mut(4 * dim);
@@ -646,6 +724,146 @@ mod tests {
                     lu.solve(&mut x).expect("length");
                     assert_eq!(x, got, "b = {b}, n = {n}, cyclic = {cyclic}");
                 }
+            }
+        }
+    }
+
+    /// A random matrix with the pattern of a chain's Jacobian (module docs of
+    /// `condensed`): `x` row `(x_i, v_i)`, `z` row `(v_i, z_i, v_{i+1})`,
+    /// `v` row everything of bodies `i − 1, i, i + 1` but `z_{i+1}`.
+    fn random_chain(b: usize, n: usize, cyclic: bool, seed: u64) -> BlockTridiagonal {
+        let mut s = seed;
+        let mut a = BlockTridiagonal::new(b, n, cyclic).expect("size");
+        let allowed = |r: usize, c: usize| {
+            let (bi, ri) = (r / b, r % b);
+            let (bj, cj) = (c / b, c % b);
+            let up = bj == bi + 1 || (cyclic && bi == n - 1 && bj == 0);
+            let lo = bj + 1 == bi || (cyclic && bi == 0 && bj == n - 1);
+            match (ri, bi == bj, up, lo) {
+                (0, true, _, _) => cj <= 1,
+                (0, _, _, _) => false,
+                (1, _, true, _) => cj <= 1,
+                (1, _, _, _) => true,
+                (_, true, _, _) => cj >= 1,
+                (_, _, true, _) => cj == 1,
+                _ => false,
+            }
+        };
+        let d = a.dim();
+        for r in 0..d {
+            for c in 0..d {
+                if allowed(r, c) {
+                    if let Some(e) = a.entry_mut(r, c) {
+                        *e = lcg(&mut s);
+                    }
+                }
+            }
+        }
+        a
+    }
+
+    fn dense_solve(a: &BlockTridiagonal, shift: f64, rhs: &[f64]) -> Vec<f64> {
+        let dense = a.to_dense();
+        let mut dlu = DenseLu::new(a.dim());
+        dlu.factor_with(|i, j| if i == j { shift } else { 0.0 } - dense[(i, j)])
+            .expect("regular");
+        let mut y = rhs.to_vec();
+        dlu.solve(&mut y);
+        y
+    }
+
+    #[test]
+    fn condensed_solution_of_chain_matrices_matches_dense_lu() {
+        // oracle: the dense LU with partial pivoting of the same matrix
+        for b in [2, 3] {
+            for n in [1, 2, 3, 4, 7, 30] {
+                for cyclic in [false, true] {
+                    if cyclic && n < 3 {
+                        continue;
+                    }
+                    let a = random_chain(b, n, cyclic, 3 + (b * 100 + n) as u64);
+                    let mut lu = BlockTridiagonalLu::new(a.structure()).expect("structure");
+                    lu.factor_shifted(6.0, &a).expect("regular");
+                    assert!(lu.is_condensed(), "b {b} n {n} cyclic {cyclic}");
+                    let mut s = 17u64;
+                    let rhs: Vec<f64> = (0..a.dim()).map(|_| lcg(&mut s)).collect();
+                    let y = dense_solve(&a, 6.0, &rhs);
+                    let mut x = rhs.clone();
+                    lu.solve(&mut x).expect("length");
+                    for i in 0..a.dim() {
+                        assert!(
+                            (x[i] - y[i]).abs() < 1e-12,
+                            "b {b} n {n} cyclic {cyclic} entry {i}: {} vs {}",
+                            x[i],
+                            y[i]
+                        );
+                    }
+                    // the same factors through the block elimination
+                    lu.set_condensation(false);
+                    lu.factor_shifted(6.0, &a).expect("regular");
+                    assert!(!lu.is_condensed());
+                    let mut z = rhs.clone();
+                    lu.solve(&mut z).expect("length");
+                    for i in 0..a.dim() {
+                        assert!((z[i] - x[i]).abs() < 1e-12);
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn matrices_off_the_chain_pattern_use_the_block_elimination() {
+        // each forbidden entry of block row 1 of a 3-state cyclic chain, in turn
+        let base = random_chain(3, 5, true, 41);
+        let forbidden = [
+            (3, 5),
+            (3, 6),
+            (5, 3),
+            (5, 6),
+            (5, 8),
+            (4, 8),
+            (5, 0),
+            (3, 0),
+        ];
+        for (r, c) in forbidden {
+            let mut a = base.clone();
+            *a.entry_mut(r, c).expect("inside the structure") = 0.5;
+            let mut lu = BlockTridiagonalLu::new(a.structure()).expect("structure");
+            lu.factor_shifted(6.0, &a).expect("regular");
+            assert!(!lu.is_condensed(), "entry ({r}, {c})");
+            let rhs: Vec<f64> = (0..15).map(|k| k as f64 - 7.0).collect();
+            let y = dense_solve(&a, 6.0, &rhs);
+            let mut x = rhs.clone();
+            lu.solve(&mut x).expect("length");
+            for i in 0..15 {
+                assert!((x[i] - y[i]).abs() < 1e-12, "entry ({r}, {c})");
+            }
+        }
+        // a NaN on the pattern is refused by both eliminations
+        let mut a = base.clone();
+        *a.entry_mut(4, 4).expect("diagonal") = f64::NAN;
+        let mut lu = BlockTridiagonalLu::new(a.structure()).expect("structure");
+        assert!(lu.factor_shifted(6.0, &a).is_err());
+        assert!(!lu.is_condensed());
+    }
+
+    #[test]
+    fn condensed_many_right_hand_sides_are_bit_identical_to_single_solves() {
+        for (b, n, cyclic) in [(2, 5, false), (3, 7, true), (3, 4, false)] {
+            let a = random_chain(b, n, cyclic, 5);
+            let mut lu = BlockTridiagonalLu::new(a.structure()).expect("structure");
+            lu.factor_shifted(6.0, &a).expect("regular");
+            assert!(lu.is_condensed());
+            let dim = b * n;
+            let mut seed = 9u64;
+            let many: Vec<f64> = (0..9 * dim).map(|_| lcg(&mut seed)).collect();
+            let mut batched = many.clone();
+            lu.solve_many_in_place(&mut batched);
+            for (col, got) in many.chunks_exact(dim).zip(batched.chunks_exact(dim)) {
+                let mut x = col.to_vec();
+                lu.solve(&mut x).expect("length");
+                assert_eq!(x, got);
             }
         }
     }

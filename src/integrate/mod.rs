@@ -37,6 +37,7 @@
 //! ```
 
 mod block_lu;
+mod condensed;
 mod dopri5;
 mod driver;
 pub(crate) mod linalg;
