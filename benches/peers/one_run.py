@@ -10,15 +10,20 @@ markdown table (docs/performance.md, "Third round").
 REF.json: a tight reference run of examples/b30 (e.g. `b30 --rtol 1e-11
 --atol 1e-14`). Binaries: target/release/examples/b30,
 benches/peers/target/release/b30-diffsol, benches/peers/.deps/b30_cvode (as
-built by benches/peers/run.sh); a missing peer is left out.
+built by benches/peers/run.sh); a missing peer is left out. Environment:
+B30, DIFFSOL, CVODE override those paths; B30_BASE=path adds Rodas4 rungs of
+a second (baseline) build of examples/b30, for a lever's before/after ratio
+in the same run. The diffsol peer runs BDF (the fair peer) and its two other
+stiff methods, TR-BDF2 and ESDIRK34, all at rtol 1e-6.
 """
 import json, os, statistics, subprocess, sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.abspath(os.path.join(HERE, "..", ".."))
 B30 = os.environ.get("B30", os.path.join(ROOT, "target/release/examples/b30"))
-DIFFSOL = os.path.join(HERE, "target/release/b30-diffsol")
-CVODE = os.path.join(HERE, ".deps/b30_cvode")
+DIFFSOL = os.environ.get("DIFFSOL", os.path.join(HERE, "target/release/b30-diffsol"))
+CVODE = os.environ.get("CVODE", os.path.join(HERE, ".deps/b30_cvode"))
+BASE = os.environ.get("B30_BASE")
 
 ref = json.load(open(sys.argv[1]))["y_final"]
 rounds = int(sys.argv[2]) if len(sys.argv) > 2 else 3
@@ -31,8 +36,13 @@ confs = []
 for integ, rtols in (("rodas4", (3e-4, 2e-4, 1e-4, 1e-6)), ("rodas5p", (5e-4, 3e-4, 2e-4, 1e-4, 1e-6))):
     for r in rtols:
         confs.append((f"stickslip {integ}", r, [B30, "--integrator", integ] + tol(r)))
+if BASE:
+    for r in (2e-4, 1e-4, 1e-6):
+        confs.append(("baseline rodas4", r, [BASE, "--integrator", "rodas4"] + tol(r)))
 if os.path.exists(DIFFSOL):
     confs.append(("diffsol BDF, sparse LU (fair peer)", 1e-6, [DIFFSOL] + tol(1e-6)))
+    confs.append(("diffsol TR-BDF2, sparse LU", 1e-6, [DIFFSOL, "--method", "tr_bdf2"] + tol(1e-6)))
+    confs.append(("diffsol ESDIRK34, sparse LU", 1e-6, [DIFFSOL, "--method", "esdirk34"] + tol(1e-6)))
 if os.path.exists(CVODE):
     confs.append(("CVODE BDF + KLU", 1e-6, [CVODE] + tol(1e-6)))
 
