@@ -25,6 +25,7 @@ use stickslip::hb::{HarmonicBalance, HarmonicForcing, Harmonics, NewtonSettings}
 use stickslip::prelude::*;
 use stickslip::presets::{self, BLADES};
 use support::disk::Settings;
+use support::hb_march::{self, Predictor};
 
 type DiskHb = HarmonicBalance<LuGre, RampedHalfSine>;
 
@@ -49,44 +50,27 @@ fn disk_hb() -> stickslip::Result<DiskHb> {
     HarmonicBalance::new(sys, forcing, Harmonics::up_to(7)?, 120)?.with_cyclic_symmetry(1, step)
 }
 
-/// Newton solves marched over `ratios` (from the last solution; substeps
-/// where Newton fails, as `hb_disk_frf`): total Newton iterations.
-fn march(ratios: &[f64]) -> stickslip::Result<usize> {
+/// The Newton variants of the march, timed in the same run: (name, chord
+/// Newton, predictor). `full_last` is the march of the earlier rounds.
+const VARIANTS: [(&str, bool, Predictor); 4] = [
+    ("full_last", false, Predictor::Last),
+    ("chord_last", true, Predictor::Last),
+    ("full_secant", false, Predictor::Secant),
+    ("chord_secant", true, Predictor::Secant),
+];
+
+/// Newton solves marched over `ratios` (`support::hb_march`, substeps
+/// where Newton fails, as `hb_disk_frf`): `(iterations, jacobians)`.
+fn march(ratios: &[f64], chord: Option<f64>, predictor: Predictor) -> stickslip::Result<(usize, usize)> {
     let mut hb = disk_hb()?;
     let w = presets::omega_nd_open(1);
-    let mut x = hb.linear_guess(ratios[0] * w)?;
-    let newton = NewtonSettings::default().max_iterations(100);
-    let (mut last, mut iterations) = (ratios[0], 0);
-    for &r in ratios {
-        let mut sub = 1;
-        x = loop {
-            let mut xs = x.clone();
-            let mut ok = true;
-            for k in 1..=sub {
-                let rk = last + (r - last) * k as f64 / sub as f64;
-                match hb.solve(&xs, rk * w, &newton) {
-                    Ok(sol) => {
-                        iterations += sol.iterations;
-                        xs = sol.x;
-                    }
-                    Err(_) => {
-                        ok = false;
-                        break;
-                    }
-                }
-            }
-            if ok {
-                break xs;
-            }
-            if sub >= 16 {
-                let x0 = hb.linear_guess(r * w)?;
-                break hb.solve(&x0, r * w, &newton)?.x;
-            }
-            sub *= 2;
-        };
-        last = r;
+    let omegas: Vec<f64> = ratios.iter().map(|r| r * w).collect();
+    let mut newton = NewtonSettings::default().max_iterations(100);
+    if let Some(rate) = chord {
+        newton = newton.chord(rate)?;
     }
-    Ok(iterations)
+    let m = hb_march::march(&mut hb, &omegas, &newton, predictor)?;
+    Ok((m.iterations, m.jacobians))
 }
 
 fn curve() -> stickslip::Result<usize> {
@@ -103,20 +87,36 @@ fn curve() -> stickslip::Result<usize> {
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut repeat = 5;
+    let mut rate = 0.5;
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
-        if a == "--repeat" {
-            repeat = args
-                .next()
-                .ok_or("--repeat needs a number")?
-                .parse::<usize>()?
-                .max(1);
+        match a.as_str() {
+            "--repeat" => {
+                repeat = args
+                    .next()
+                    .ok_or("--repeat needs a number")?
+                    .parse::<usize>()?
+                    .max(1);
+            }
+            "--chord" => rate = args.next().ok_or("--chord needs a rate")?.parse::<f64>()?,
+            "--help" | "-h" => {
+                println!(
+                    "hb_disk_bench [--repeat R] [--chord RATE]: one-sector HB of the 1-ND disk, \
+                     residual, Jacobian, the 33-ratio march (full / chord Newton with the Jacobian \
+                     refreshed above contraction RATE, default 0.5; last-point / secant predictor) \
+                     and the continued curve; minimum CPU and wall times over R repeats, one JSON line"
+                );
+                return Ok(());
+            }
+            other => return Err(format!("unknown argument {other}").into()),
         }
     }
     let ratios = Settings::full().sweep;
     let w = presets::omega_nd_open(1);
-    let mut best = [f64::INFINITY; 10];
-    let (mut iters, mut points) = (0, 0);
+    let mut best = [f64::INFINITY; 8];
+    let mut best_march = [[f64::INFINITY; 2]; VARIANTS.len()];
+    let mut counts = [(0, 0); VARIANTS.len()];
+    let mut points = 0;
     for rep in 0..repeat {
         let (hb, c, t) = timed(disk_hb);
         let mut hb = hb?;
@@ -139,24 +139,34 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         out?;
         best[4] = best[4].min(c / k as f64);
         best[5] = best[5].min(t / k as f64);
-        let (it, c, t) = timed(|| march(&ratios));
-        iters = it?;
-        best[6] = best[6].min(c);
-        best[7] = best[7].min(t);
+        for (v, &(_, chord, predictor)) in VARIANTS.iter().enumerate() {
+            let (n, c, t) = timed(|| march(&ratios, chord.then_some(rate), predictor));
+            counts[v] = n?;
+            best_march[v][0] = best_march[v][0].min(c);
+            best_march[v][1] = best_march[v][1].min(t);
+        }
         let (n, c, t) = timed(curve);
         points = n?;
-        best[8] = best[8].min(c);
-        best[9] = best[9].min(t);
+        best[6] = best[6].min(c);
+        best[7] = best[7].min(t);
         eprintln!(
-            "repeat {}/{repeat}: march {:.4} s, curve {:.4} s (wall)",
+            "repeat {}/{repeat}: march full/last {:.4} s, chord/secant {:.4} s, curve {:.4} s (wall)",
             rep + 1,
-            best[7],
-            best[9]
+            best_march[0][1],
+            best_march[3][1],
+            best[7]
         );
     }
+    let mut marches = String::new();
+    for (v, &(name, _, _)) in VARIANTS.iter().enumerate() {
+        marches.push_str(&format!(
+            ",\"march_33_{name}\":{{\"cpu_s\":{:.5},\"wall_s\":{:.5},\"newton_iterations\":{},\"jacobians\":{}}}",
+            best_march[v][0], best_march[v][1], counts[v].0, counts[v].1
+        ));
+    }
     println!(
-        "{{\"example\":\"hb_disk_bench\",\"repeat\":{repeat},\"build_cpu_s\":{:.5},\"build_wall_s\":{:.5},\"residual_cpu_ms\":{:.4},\"residual_wall_ms\":{:.4},\"jacobian_cpu_ms\":{:.4},\"jacobian_wall_ms\":{:.4},\"march_33_cpu_s\":{:.4},\"march_33_wall_s\":{:.4},\"march_newton_iterations\":{iters},\"curve_cpu_s\":{:.4},\"curve_wall_s\":{:.4},\"curve_points\":{points}}}",
-        best[0], best[1], best[2] * 1e3, best[3] * 1e3, best[4] * 1e3, best[5] * 1e3, best[6], best[7], best[8], best[9]
+        "{{\"example\":\"hb_disk_bench\",\"repeat\":{repeat},\"chord_rate\":{rate},\"build_cpu_s\":{:.5},\"build_wall_s\":{:.5},\"residual_cpu_ms\":{:.4},\"residual_wall_ms\":{:.4},\"jacobian_cpu_ms\":{:.4},\"jacobian_wall_ms\":{:.4}{marches},\"curve_cpu_s\":{:.4},\"curve_wall_s\":{:.4},\"curve_points\":{points}}}",
+        best[0], best[1], best[2] * 1e3, best[3] * 1e3, best[4] * 1e3, best[5] * 1e3, best[6], best[7]
     );
     Ok(())
 }

@@ -55,6 +55,7 @@ use stickslip::hb::{Coefficient, HarmonicBalance, HarmonicForcing, Harmonics, Ne
 use stickslip::prelude::*;
 use stickslip::presets::{self, BLADES};
 use support::disk::{run_case, Settings, Variant};
+use support::hb_march::{march, Predictor};
 use support::{Cli, Figure, Legend, Panel, Series};
 
 type DiskHb = HarmonicBalance<LuGre, RampedHalfSine>;
@@ -203,9 +204,9 @@ fn hb_curve(nd: usize, o: &Options, reduced: bool) -> support::Result<Curve> {
     })
 }
 
-/// HB solved at the given ratios one after the other (each from the last
-/// solution): the HB counterpart of the time-domain sweep. Returns the powers
-/// and the wall time.
+/// HB solved at the given ratios one after the other
+/// (`support::hb_march`: secant predictor, chord Newton): the HB counterpart
+/// of the time-domain sweep. Returns the powers and the wall time.
 fn hb_points(
     nd: usize,
     o: &Options,
@@ -215,42 +216,12 @@ fn hb_points(
     let t0 = Instant::now();
     let mut hb = disk_hb(nd, o, reduced)?;
     let w = presets::omega_nd_open(nd);
-    let mut x = hb.linear_guess(ratios[0] * w)?;
+    let omegas: Vec<f64> = ratios.iter().map(|r| r * w).collect();
+    let newton = NewtonSettings::default().max_iterations(100).chord(0.5)?;
+    let m = march(&mut hb, &omegas, &newton, Predictor::Secant)?;
     let mut out = Vec::with_capacity(ratios.len());
-    let newton = NewtonSettings::default().max_iterations(100);
-    let mut last = ratios[0];
-    for &r in ratios {
-        // march from the last solution; where Newton fails, in 2, 4, … 16
-        // substeps
-        let mut sub = 1;
-        let xs = loop {
-            let mut xs = x.clone();
-            let mut ok = true;
-            for k in 1..=sub {
-                let rk = last + (r - last) * k as f64 / sub as f64;
-                match hb.solve(&xs, rk * w, &newton) {
-                    Ok(sol) => xs = sol.x,
-                    Err(_) => {
-                        ok = false;
-                        break;
-                    }
-                }
-            }
-            if ok {
-                break xs;
-            }
-            if sub >= 16 {
-                // past a fold of the branch marched on: start from the
-                // linear response at this frequency
-                eprintln!("  HB march: no solution continued to ratio {r:.3}, restarting from the linear guess");
-                let x0 = hb.linear_guess(r * w)?;
-                break hb.solve(&x0, r * w, &newton)?.x;
-            }
-            sub *= 2;
-        };
-        x = xs;
-        last = r;
-        out.push(contact_power(&mut hb, &x, r * w)?);
+    for (x, &omega) in m.x.iter().zip(&omegas) {
+        out.push(contact_power(&mut hb, x, omega)?);
     }
     Ok((out, t0.elapsed().as_secs_f64()))
 }

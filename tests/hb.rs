@@ -1050,3 +1050,64 @@ fn parameter_derivatives_and_continuation_in_load_and_forcing() {
         .count();
     assert_eq!(crossings, 3);
 }
+
+/// Modified (chord) Newton on the Duffing oracle, marched up the resonant
+/// branch (Ω = 0.5 … 1.26, below the upper fold at 1.2696) with the
+/// factorisation carried from point to point: every solution equals full
+/// Newton's from the same guess within `‖J⁻¹‖_∞ · 2 tol` (both stop on
+/// `‖R‖_∞ ≤ tol`, so `δX ≈ J⁻¹ δR`), with fewer Jacobians than iterations;
+/// the settings reject rates outside (0, 1); a chord solve that runs out of
+/// iterations fails like full Newton, with its last iterate.
+#[test]
+fn chord_newton_equals_full_newton_on_the_duffing_branch() {
+    let tol = 1e-10;
+    let full = NewtonSettings::default().tolerance(tol).unwrap();
+    let chord = full.chord(0.5).unwrap();
+    let mut hb = duffing(7, 32);
+    let mut hb_full = duffing(7, 32);
+    let nu = hb.unknowns();
+    let mut fx = DMatrix::zeros(nu, nu);
+    let mut fp = vec![0.0; nu];
+    let mut x = hb.linear_guess(0.5).unwrap();
+    let (mut iterations, mut jacobians) = (0, 0);
+    for k in 0..=76 {
+        let omega = 0.5 + 0.01 * f64::from(k);
+        let sc = hb.solve(&x, omega, &chord).unwrap();
+        let sf = hb_full.solve(&x, omega, &full).unwrap();
+        assert!(sc.residual <= tol && sf.residual <= tol);
+        assert_eq!(sf.iterations, sf.jacobians);
+        hb_full.jacobian(&sf.x, omega, &mut fx, &mut fp).unwrap();
+        let inv = fx.clone().try_inverse().unwrap();
+        let inv_norm = (0..nu)
+            .map(|i| (0..nu).map(|j| inv[(i, j)].abs()).sum::<f64>())
+            .fold(0.0, f64::max);
+        let dx = sc
+            .x
+            .iter()
+            .zip(&sf.x)
+            .fold(0.0_f64, |m, (a, b)| m.max((a - b).abs()));
+        assert!(
+            dx <= 1.05 * inv_norm * 2.0 * tol + 1e-14,
+            "Ω = {omega}: {dx:e} vs {:e}",
+            inv_norm * 2.0 * tol
+        );
+        iterations += sc.iterations;
+        jacobians += sc.jacobians;
+        x = sc.x;
+    }
+    // on the upper branch near the peak: |Q1| > 2.5 at Ω = 1.26 (NLvib's peak 2.83 at 1.2687)
+    assert!(hb.amplitude(&x, 0, 1) > 2.5);
+    assert!(jacobians < iterations, "{jacobians} vs {iterations}");
+    for bad in [0.0, 1.0, -0.5, f64::NAN] {
+        assert!(matches!(
+            NewtonSettings::default().chord(bad),
+            Err(Error::InvalidParameter { name: "refresh_above", .. })
+        ));
+    }
+    let far = vec![10.0; nu];
+    let fail = hb
+        .solve(&far, 1.0, &chord.max_iterations(1))
+        .unwrap_err();
+    assert!(matches!(fail.error, Error::NoConvergence { iterations: 1, .. }));
+    assert!(fail.x != far && fail.residual < fail.history[0]);
+}

@@ -180,3 +180,93 @@ fn disk_contact_power_closes_the_energy_balance_and_matches_time_integration() -
     );
     Ok(())
 }
+
+/// Chord (modified) Newton with the factorisation carried from point to point
+/// and a secant predictor, marched over the 33 ratios of Fig. 13's sweep,
+/// against full Newton at every ratio started from the same guess. Both stop
+/// on `‖R‖_∞ ≤ tol`, so they may differ by `δX ≈ J⁻¹ (R_chord − R_full)`,
+/// `‖δX‖_∞ ≤ ‖J⁻¹‖_∞ · 2 tol` to first order: the bound asserted, with
+/// `‖J⁻¹‖_∞` from the exact Jacobian at the full-Newton solution. The contact
+/// power (the quantity of Fig. 13) is compared through the same bound. The
+/// chord march must also evaluate fewer Jacobians than it takes iterations
+/// (else the chord path was not exercised).
+#[test]
+fn disk_chord_newton_march_equals_full_newton_at_the_sweep_ratios() -> Result<()> {
+    let (h, nt) = (7, 120);
+    let tol = 1e-10;
+    let w = presets::omega_nd_open(1);
+    let ratios: Vec<f64> = (0..=32).map(|k| f64::from(400 + 25 * k) / 1000.0).collect();
+    let full = NewtonSettings::default().max_iterations(100).tolerance(tol)?;
+    let chord = full.chord(0.5)?;
+    let mut hb = disk_hb(1, h, nt, true)?;
+    let nu = hb.unknowns();
+    let mut fx = DMatrix::zeros(nu, nu);
+    let mut fp = vec![0.0; nu];
+    let mut x = hb.linear_guess(ratios[0] * w)?;
+    let mut last_w = ratios[0] * w;
+    let mut prev: Option<(Vec<f64>, f64)> = None;
+    let (mut iterations, mut jacobians, mut full_jacobians) = (0, 0, 0);
+    let mut worst_ratio: f64 = 0.0;
+    for &r in &ratios {
+        let omega = r * w;
+        let guess: Vec<f64> = match &prev {
+            Some((xp, wp)) => {
+                let t = (omega - last_w) / (last_w - wp);
+                x.iter().zip(xp).map(|(a, b)| a + t * (a - b)).collect()
+            }
+            None => x.clone(),
+        };
+        let sc = hb.solve(&guess, omega, &chord)?;
+        assert!(sc.residual <= tol);
+        iterations += sc.iterations;
+        jacobians += sc.jacobians;
+        // full Newton from the same guess, on a fresh problem (no carried factors)
+        let mut hb_full = disk_hb(1, h, nt, true)?;
+        let sf = hb_full.solve(&guess, omega, &full)?;
+        assert_eq!(sf.jacobians, sf.iterations);
+        full_jacobians += sf.jacobians;
+        // ‖J⁻¹‖_∞ at the full-Newton solution
+        hb_full.jacobian(&sf.x, omega, &mut fx, &mut fp)?;
+        let inv = fx.clone().try_inverse().expect("a regular Jacobian");
+        let inv_norm = (0..nu)
+            .map(|i| (0..nu).map(|j| inv[(i, j)].abs()).sum::<f64>())
+            .fold(0.0, f64::max);
+        let bound = inv_norm * 2.0 * tol;
+        let dx = sc
+            .x
+            .iter()
+            .zip(&sf.x)
+            .fold(0.0_f64, |m, (a, b)| m.max((a - b).abs()));
+        worst_ratio = worst_ratio.max(dx / bound);
+        assert!(
+            dx <= 1.05 * bound + 1e-13,
+            "ratio {r}: ‖X_chord − X_full‖ = {dx:e} > ‖J⁻¹‖·2tol = {bound:e}"
+        );
+        // the contact power: P(X) is smooth, |δP| ≤ ‖∂P/∂X‖₁ ‖δX‖_∞
+        let p_c = mean_rate_product(&hb, &sc.x, &hb.nonlinear_forces(&sc.x, omega)?, omega);
+        let p_f = mean_rate_product(&hb, &sf.x, &hb.nonlinear_forces(&sf.x, omega)?, omega);
+        let mut grad = 0.0;
+        for k in 0..nu {
+            let d = 1e-6;
+            let mut xp = sf.x.clone();
+            xp[k] += d;
+            let pp = mean_rate_product(&hb, &xp, &hb.nonlinear_forces(&xp, omega)?, omega);
+            grad += ((pp - p_f) / d).abs();
+        }
+        assert!(
+            (p_c - p_f).abs() <= 1.1 * grad * bound + 1e-14,
+            "ratio {r}: power {p_c} (chord) vs {p_f} (full)"
+        );
+        prev = Some((std::mem::replace(&mut x, sc.x), last_w));
+        last_w = omega;
+    }
+    println!(
+        "chord march: {iterations} iterations, {jacobians} Jacobians; full Newton {full_jacobians} Jacobians; worst ‖δX‖/(‖J⁻¹‖·2tol) = {worst_ratio:.3}"
+    );
+    assert!(
+        jacobians < iterations,
+        "{jacobians} Jacobians, {iterations} iterations"
+    );
+    assert!(jacobians < full_jacobians);
+    Ok(())
+}

@@ -38,6 +38,7 @@ pub mod csv;
 pub mod disk;
 pub mod duffing;
 pub mod fig02;
+pub mod hb_march;
 pub mod mistuning;
 pub mod modal_figs;
 pub mod model_forms;

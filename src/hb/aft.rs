@@ -64,6 +64,9 @@ pub(crate) struct Aft {
     dz: Vec<f64>,
     dlam: Vec<f64>,
     step_gain: Vec<f64>,
+    /// Dynamic laws, per sample interval ending at `j`: `r₀, r_z, ∂r₀/∂v,
+    /// ∂r_z/∂v, φ₁(x), φ₁'(x)` (pass 1, reused by the sensitivities).
+    step: Vec<[f64; 6]>,
     /// Dynamic laws: `dφ_b/dτ` at the samples, `rate[j·m + b]` (the basis
     /// rates of the sensitivity recurrence, tabulated once instead of two
     /// `sin`/`cos` per sample, coefficient and call).
@@ -191,6 +194,7 @@ impl Aft {
             dz: Vec::new(),
             dlam: Vec::new(),
             step_gain: Vec::new(),
+            step: Vec::new(),
             rate: Vec::new(),
         }
     }
@@ -216,6 +220,7 @@ impl Aft {
         self.dz = vec![0.0; n * (m + 1)];
         self.dlam = vec![0.0; n * (m + 1)];
         self.step_gain = vec![0.0; n];
+        self.step = vec![[0.0; 6]; n];
         let inv_n = 1.0 / n as f64;
         self.rate = (0..n * m)
             .map(|k| basis_rate(self.layout[k % m], TAU * (k / m) as f64 * inv_n))
@@ -249,19 +254,19 @@ impl Aft {
         let h = TAU / (omega * n as f64);
         // typical size of z: its steady value in unit-speed sliding
         let zs = law.steady_state(1.0).abs().max(1e-300);
-        // step coefficients at the midpoint velocity
+        // step coefficients at the midpoint velocity (`∂r/∂v`, `∂r_z/∂v` only
+        // for the sensitivities)
         let coeffs = |v: f64| {
             let st0 = ContactState::sliding(v);
             let r0 = law.state_rate(&st0);
             let p0 = law.partials(&st0);
-            let p1 = law.partials(&st0.with_z(zs));
-            // affine in z: ∂r_z/∂v = (∂r/∂v(v, z_s) − ∂r/∂v(v, 0)) / z_s
-            (
-                r0,
-                p0.dzdot_dz,
-                p0.dzdot_dv,
-                (p1.dzdot_dv - p0.dzdot_dv) / zs,
-            )
+            let drz = if sensitivities {
+                // affine in z: ∂r_z/∂v = (∂r/∂v(v, z_s) − ∂r/∂v(v, 0)) / z_s
+                (law.partials(&st0.with_z(zs)).dzdot_dv - p0.dzdot_dv) / zs
+            } else {
+                0.0
+            };
+            (r0, p0.dzdot_dz, p0.dzdot_dv, drz)
         };
         // φ₁(x) and φ₁'(x), with series near 0
         let phi = |x: f64| -> (f64, f64, f64) {
@@ -279,11 +284,13 @@ impl Aft {
         for k in 1..=n {
             let (i, j) = (k - 1, k % n);
             let vm = 0.5 * (self.ud[i] + self.ud[j]) + belt;
-            let (r0, rz, _, _) = coeffs(vm);
-            let (e, p1, _) = phi(rz * h);
+            let (r0, rz, dr0, drz) = coeffs(vm);
+            let (e, p1, dp1) = phi(rz * h);
             z = e * z + r0 * h * p1;
             gain *= e;
             self.step_gain[j] = e;
+            // pass 2 reuses the step coefficients
+            self.step[j] = [r0, rz, dr0, drz, p1, dp1];
             if j != 0 {
                 self.z[j] = z;
             }
@@ -320,10 +327,8 @@ impl Aft {
         self.dz[..w].fill(0.0);
         for k in 1..=n {
             let (i, j) = (k - 1, k % n);
-            let vm = 0.5 * (self.ud[i] + self.ud[j]) + belt;
-            let (r0, rz, dr0, drz) = coeffs(vm);
-            let x = rz * h;
-            let (e, p1, dp1) = phi(x);
+            let [r0, rz, dr0, drz, p1, dp1] = self.step[j];
+            let e = self.step_gain[j];
             let zi = self.z[i];
             let cx = e * zi + r0 * h * dp1; // ∂z⁺/∂x
             for b in 0..w {

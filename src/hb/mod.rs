@@ -418,14 +418,18 @@ struct Element {
 pub struct NewtonSettings {
     max_iterations: usize,
     tolerance: f64,
+    /// Modified (chord) Newton: refresh the Jacobian when the residual
+    /// contraction `‖R_{k+1}‖₂/‖R_k‖₂` exceeds this (`None`: full Newton).
+    chord: Option<f64>,
 }
 
 impl Default for NewtonSettings {
-    /// 50 iterations, `‖R‖_∞ ≤ 10⁻¹⁰`.
+    /// 50 iterations, `‖R‖_∞ ≤ 10⁻¹⁰`, full Newton.
     fn default() -> Self {
         Self {
             max_iterations: 50,
             tolerance: 1e-10,
+            chord: None,
         }
     }
 }
@@ -443,6 +447,33 @@ impl NewtonSettings {
         positive("tolerance", tolerance)?;
         Ok(Self { tolerance, ..self })
     }
+    /// Modified (chord) Newton (Kelley, *Iterative Methods for Linear and
+    /// Nonlinear Equations*, SIAM 1995, sec. 5.4; Deuflhard, *Newton Methods
+    /// for Nonlinear Problems*, Springer 2004, sec. 2.1.4): the LU
+    /// factorisation of one Jacobian is reused for the steps `Δ_k = −J⁻¹R(X_k)`
+    /// while the residual contracts, `‖R(X_k + Δ_k)‖₂ ≤ refresh_above ·
+    /// ‖R(X_k)‖₂`; above that rate the Jacobian is refreshed at the next
+    /// iterate, and a chord step that does not decrease the residual is
+    /// discarded and redone as a full (line-searched) Newton step. The first
+    /// matrix of a solve is the last one of the previous chord solve of the
+    /// same problem (a march over frequencies pays for few Jacobians). The
+    /// convergence test and the iteration budget are those of full Newton, so
+    /// the solution satisfies the same `‖R‖_∞ ≤ tolerance`.
+    ///
+    /// Errors: `refresh_above` outside `(0, 1)`.
+    pub fn chord(self, refresh_above: f64) -> Result<Self> {
+        if !(refresh_above > 0.0 && refresh_above < 1.0) {
+            return Err(Error::InvalidParameter {
+                name: "refresh_above",
+                value: refresh_above,
+                reason: "the contraction rate that refreshes the Jacobian must lie in (0, 1)",
+            });
+        }
+        Ok(Self {
+            chord: Some(refresh_above),
+            ..self
+        })
+    }
 }
 
 /// A converged harmonic-balance solution.
@@ -454,6 +485,9 @@ pub struct HbSolution {
     pub omega: f64,
     /// Newton iterations taken.
     pub iterations: usize,
+    /// Jacobians evaluated (and factorised); equal to [`Self::iterations`]
+    /// in full Newton, fewer with [`NewtonSettings::chord`].
+    pub jacobians: usize,
     /// `‖R(X)‖_∞` at the solution.
     pub residual: f64,
 }
@@ -556,7 +590,12 @@ pub struct HarmonicBalance<L, E> {
     dlft_jg: DMatrix<f64>,
     /// Bifurcation tests and the last Hill multipliers.
     hill: hill::HillState,
+    /// The last factorised Jacobian of a chord solve ([`NewtonSettings::chord`]).
+    chord_lu: Option<LuFactors>,
 }
+
+/// LU factors of a harmonic-balance Jacobian.
+type LuFactors = nalgebra::linalg::LU<f64, nalgebra::Dyn, nalgebra::Dyn>;
 
 /// One-sector reduction of a tuned cyclic structure under a running wave.
 #[derive(Debug, Clone)]
@@ -577,9 +616,6 @@ struct Cyclic {
     /// the cosine block of `h` (`X_c = Σ_j X_{0j} cos θ_j`, `X_s = Σ_j X_{0j} sin θ_j`,
     /// `X_{0j}` the sector-0 rows, sector-`j` columns), empty for a sine block.
     lin: Vec<Vec<DMatrix<f64>>>,
-    /// Dofs whose rows of `full_fx` the Jacobian writes: sector 0 and the
-    /// dofs of the active elements.
-    rows: Vec<usize>,
 }
 
 impl Cyclic {
@@ -641,6 +677,52 @@ impl Cyclic {
                         fp[bs + l] += ps;
                     }
                     b += 2;
+                }
+            }
+        }
+    }
+}
+
+/// Adds one element's Jacobian `J_e = ∂F_A/∂U_B` (`m × m`) and `∂F_A/∂Ω`
+/// (`g`) on the direction `dir` to the one-sector `fx`, `fp`: the sector-0
+/// rows `(A, d)`, `d < s`, and the columns of dof `d₂` (sector `j = d₂ / s`,
+/// local dof `l₂`) contracted with `∂X_full/∂X` (the rotation of sector `j`:
+/// `X_c(j) = X_c cos θ_j + X_s sin θ_j`, `X_s(j) = X_s cos θ_j − X_c sin θ_j`),
+/// as [`HarmonicBalance::reduce_jacobian`] does on the full matrix.
+fn scatter_reduced(
+    cy: &Cyclic,
+    layout: &[Coefficient],
+    dir: &[(usize, f64)],
+    jac: &DMatrix<f64>,
+    g: &[f64],
+    fx: &mut DMatrix<f64>,
+    fp: &mut [f64],
+) {
+    let (s, sectors) = (cy.sector, cy.sectors);
+    let m = layout.len();
+    for &(d, w) in dir.iter().filter(|(d, _)| *d < s) {
+        for a in 0..m {
+            let row = a * s + d;
+            fp[row] += w * g[a];
+            for (b, coef) in layout.iter().enumerate() {
+                let v = w * jac[(a, b)];
+                for &(d2, w2) in dir {
+                    let (j, l2) = (d2 / s, d2 % s);
+                    let vv = v * w2;
+                    match *coef {
+                        Coefficient::Mean => fx[(row, b * s + l2)] += vv,
+                        Coefficient::Cos(_) => {
+                            let (sn, cs) = cy.rot[b * sectors + j];
+                            fx[(row, b * s + l2)] += vv * cs;
+                            fx[(row, (b + 1) * s + l2)] += vv * sn;
+                        }
+                        Coefficient::Sin(_) => {
+                            // the rotation of the pair, tabulated at both blocks
+                            let (sn, cs) = cy.rot[b * sectors + j];
+                            fx[(row, (b - 1) * s + l2)] -= vv * sn;
+                            fx[(row, b * s + l2)] += vv * cs;
+                        }
+                    }
                 }
             }
         }
@@ -864,6 +946,7 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
             },
             layout,
             hill: hill::HillState::default(),
+            chord_lu: None,
         })
     }
 
@@ -1181,8 +1264,24 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
         x: &[f64],
         omega: f64,
         r: &mut [f64],
+        jac: Option<(&mut DMatrix<f64>, &mut [f64])>,
+        fv: Option<&mut DMatrix<f64>>,
+    ) -> Result<()> {
+        self.nonlinear_into(x, omega, r, jac, fv, None)
+    }
+
+    /// [`Self::nonlinear`]; with `reduce`, `x` and `r` are full-ring vectors
+    /// but `jac` is the one-sector `∂R/∂X` (sector-0 rows, the columns
+    /// contracted with `∂X_full/∂X`, as [`Self::reduce_jacobian`]), assembled
+    /// directly from the element Jacobians (no DLFT element, no `fv`).
+    fn nonlinear_into(
+        &mut self,
+        x: &[f64],
+        omega: f64,
+        r: &mut [f64],
         mut jac: Option<(&mut DMatrix<f64>, &mut [f64])>,
         mut fv: Option<&mut DMatrix<f64>>,
+        reduce: Option<&Cyclic>,
     ) -> Result<()> {
         let n = self.n;
         let m = self.layout.len();
@@ -1249,7 +1348,17 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
                         r[a * n + d] += w * self.local_f[a];
                     }
                 }
-                if let Some((fx, fp)) = jac.as_mut() {
+                if let (Some((fx, fp)), Some(cy)) = (jac.as_mut(), reduce) {
+                    scatter_reduced(
+                        cy,
+                        &self.layout,
+                        dir,
+                        &self.local_j,
+                        &self.local_g,
+                        fx,
+                        fp,
+                    );
+                } else if let Some((fx, fp)) = jac.as_mut() {
                     for a in 0..m {
                         for &(d, w) in dir {
                             fp[a * n + d] += w * self.local_g[a];
@@ -1467,7 +1576,6 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
             full_fp: vec![0.0; nm],
             rot: Vec::new(),
             lin: Vec::new(),
-            rows: Vec::new(),
         };
         let m = self.layout.len();
         cy.rot = (0..m * sectors)
@@ -1541,15 +1649,9 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
                     .any(|&(d, _)| d < sector_dofs)
             })
             .collect();
-        let mut rows: Vec<usize> = (0..sector_dofs).collect();
-        for &e in &self.active {
-            rows.extend(self.elements[e].direction.iter().map(|&(d, _)| d));
-        }
-        rows.sort_unstable();
-        rows.dedup();
-        cy.rows = rows;
         self.local_j = DMatrix::zeros(self.layout.len(), self.layout.len());
         self.cyclic = Some(cy);
+        self.chord_lu = None;
         Ok(self)
     }
 
@@ -1720,26 +1822,18 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
             out
         } else if let Some(mut cy) = self.cyclic.take() {
             self.expand(&mut cy, x);
-            // only the rows the nonlinear elements write and the reduction
-            // reads are cleared; the linear part is added reduced
-            let nm = cy.full_fp.len();
-            for a in 0..self.layout.len() {
-                for &d in &cy.rows {
-                    let row = a * self.n + d;
-                    cy.full_fp[row] = 0.0;
-                    for col in 0..nm {
-                        cy.full_fx[(row, col)] = 0.0;
-                    }
-                }
-            }
-            let out = self.nonlinear(
+            // the element Jacobians go straight into the sector's rows and
+            // columns (no full-ring matrix); the linear part is added reduced
+            fx.fill(0.0);
+            fp.fill(0.0);
+            let out = self.nonlinear_into(
                 &cy.full_x,
                 omega,
                 &mut r,
-                Some((&mut cy.full_fx, &mut cy.full_fp)),
+                Some((fx, fp)),
                 None,
+                Some(&cy),
             );
-            self.reduce_jacobian(&cy, fx, fp);
             cy.reduced_linear(&self.layout, x, omega, fx, fp);
             self.cyclic = Some(cy);
             out
@@ -1783,7 +1877,8 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
 
     /// Solves `R(X, Ω) = 0` at fixed `Ω` from `x0` by Newton's method with a
     /// backtracking line search on `‖R‖₂` (steps halved up to 20 times until
-    /// the residual decreases).
+    /// the residual decreases), or by modified (chord) Newton if
+    /// [`NewtonSettings::chord`] is set.
     ///
     /// Errors ([`HbFailure`], with the last iterate `X`, its residual norm, the
     /// iterations and the residual history; `?` turns it into its
@@ -1818,6 +1913,12 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
                 history,
             }
         };
+        // chord Newton starts from the factors of the previous chord solve
+        let mut lu = match settings.chord {
+            Some(_) => self.chord_lu.take().filter(|f| f.l().nrows() == nu),
+            None => None,
+        };
+        let mut jacobians = 0;
         if let Err(e) = self.residual(&x, omega, &mut r) {
             return Err(fail(e, x, 0, history));
         }
@@ -1827,28 +1928,62 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
             let res = norm_inf(&r);
             history.push(res);
             if res <= settings.tolerance {
+                if settings.chord.is_some() {
+                    self.chord_lu = lu;
+                }
                 return Ok(HbSolution {
                     x,
                     omega,
                     iterations: it,
+                    jacobians,
                     residual: res,
                 });
             }
             if it == settings.max_iterations {
                 break;
             }
-            if let Err(e) = self.jacobian(&x, omega, &mut fx, &mut fp) {
-                return Err(fail(e, x, it, history));
-            }
             let rhs = nalgebra::DVector::from_iterator(nu, r.iter().map(|v| -v));
-            let Some(dx) = fx.clone().lu().solve(&rhs) else {
+            let r0 = norm2(&r);
+            // a chord step with the factors of an earlier iterate, kept if the
+            // residual decreases
+            if let (Some(rate), Some(f)) = (settings.chord, lu.as_ref()) {
+                let mut kept = false;
+                if let Some(dx) = f.solve(&rhs) {
+                    for ((t, xi), d) in trial.iter_mut().zip(&x).zip(dx.iter()) {
+                        *t = xi + d;
+                    }
+                    if self.residual(&trial, omega, &mut r_trial).is_ok() {
+                        let r1 = norm2(&r_trial);
+                        if r1 < (1.0 - 1e-4) * r0 {
+                            kept = true;
+                            if r1 > rate * r0 {
+                                // slow contraction: a new Jacobian at the next iterate
+                                lu = None;
+                            }
+                        }
+                    }
+                }
+                if kept {
+                    std::mem::swap(&mut x, &mut trial);
+                    std::mem::swap(&mut r, &mut r_trial);
+                    continue;
+                }
+                lu = None;
+            }
+            if lu.is_none() {
+                if let Err(e) = self.jacobian(&x, omega, &mut fx, &mut fp) {
+                    return Err(fail(e, x, it, history));
+                }
+                jacobians += 1;
+                lu = Some(fx.clone().lu());
+            }
+            let Some(dx) = lu.as_ref().and_then(|f| f.solve(&rhs)) else {
                 let e = Error::SingularJacobian {
                     what: "harmonic-balance Jacobian",
                     parameter: omega,
                 };
                 return Err(fail(e, x, it, history));
             };
-            let r0 = norm2(&r);
             let mut alpha = 1.0;
             let mut accepted = false;
             for _ in 0..20 {
@@ -1873,6 +2008,10 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
             }
             std::mem::swap(&mut x, &mut trial);
             std::mem::swap(&mut r, &mut r_trial);
+            // full Newton refreshes at every iterate; chord keeps the factors
+            if settings.chord.is_none() {
+                lu = None;
+            }
         }
         let e = Error::NoConvergence {
             what: "harmonic-balance Newton",
