@@ -87,7 +87,7 @@ fn curve() -> stickslip::Result<usize> {
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut repeat = 5;
-    let mut rate = 0.5;
+    let mut rate = 0.25;
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         match a.as_str() {
@@ -103,7 +103,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 println!(
                     "hb_disk_bench [--repeat R] [--chord RATE]: one-sector HB of the 1-ND disk, \
                      residual, Jacobian, the 33-ratio march (full / chord Newton with the Jacobian \
-                     refreshed above contraction RATE, default 0.5; last-point / secant predictor) \
+                     refreshed above contraction RATE, default 0.25; last-point / secant predictor) \
                      and the continued curve; minimum CPU and wall times over R repeats, one JSON line"
                 );
                 return Ok(());

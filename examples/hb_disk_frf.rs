@@ -217,7 +217,7 @@ fn hb_points(
     let mut hb = disk_hb(nd, o, reduced)?;
     let w = presets::omega_nd_open(nd);
     let omegas: Vec<f64> = ratios.iter().map(|r| r * w).collect();
-    let newton = NewtonSettings::default().max_iterations(100).chord(0.5)?;
+    let newton = NewtonSettings::default().max_iterations(100).chord(0.25)?;
     let m = march(&mut hb, &omegas, &newton, Predictor::Secant)?;
     let mut out = Vec::with_capacity(ratios.len());
     for (x, &omega) in m.x.iter().zip(&omegas) {

@@ -197,7 +197,7 @@ fn disk_chord_newton_march_equals_full_newton_at_the_sweep_ratios() -> Result<()
     let w = presets::omega_nd_open(1);
     let ratios: Vec<f64> = (0..=32).map(|k| f64::from(400 + 25 * k) / 1000.0).collect();
     let full = NewtonSettings::default().max_iterations(100).tolerance(tol)?;
-    let chord = full.chord(0.5)?;
+    let chord = full.chord(0.25)?;
     let mut hb = disk_hb(1, h, nt, true)?;
     let nu = hb.unknowns();
     let mut fx = DMatrix::zeros(nu, nu);
@@ -243,21 +243,27 @@ fn disk_chord_newton_march_equals_full_newton_at_the_sweep_ratios() -> Result<()
             "ratio {r}: ‖X_chord − X_full‖ = {dx:e} > ‖J⁻¹‖·2tol = {bound:e}"
         );
         // the contact power: P(X) is smooth, |δP| ≤ ‖∂P/∂X‖₁ ‖δX‖_∞
-        let p_c = mean_rate_product(&hb, &sc.x, &hb.nonlinear_forces(&sc.x, omega)?, omega);
-        let p_f = mean_rate_product(&hb, &sf.x, &hb.nonlinear_forces(&sf.x, omega)?, omega);
+        let f_c = hb.nonlinear_forces(&sc.x, omega)?;
+        let p_c = mean_rate_product(&hb, &sc.x, &f_c, omega);
+        let f_f = hb.nonlinear_forces(&sf.x, omega)?;
+        let p_f = mean_rate_product(&hb, &sf.x, &f_f, omega);
         let mut grad = 0.0;
         for k in 0..nu {
             let d = 1e-6;
             let mut xp = sf.x.clone();
             xp[k] += d;
-            let pp = mean_rate_product(&hb, &xp, &hb.nonlinear_forces(&xp, omega)?, omega);
+            let fp_k = hb.nonlinear_forces(&xp, omega)?;
+            let pp = mean_rate_product(&hb, &xp, &fp_k, omega);
             grad += ((pp - p_f) / d).abs();
         }
         assert!(
             (p_c - p_f).abs() <= 1.1 * grad * bound + 1e-14,
             "ratio {r}: power {p_c} (chord) vs {p_f} (full)"
         );
-        prev = Some((std::mem::replace(&mut x, sc.x), last_w));
+        let before = std::mem::replace(&mut x, sc.x);
+        if omega != last_w {
+            prev = Some((before, last_w));
+        }
         last_w = omega;
     }
     println!(

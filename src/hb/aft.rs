@@ -269,13 +269,14 @@ impl Aft {
             (r0, p0.dzdot_dz, p0.dzdot_dv, drz)
         };
         // φ₁(x) and φ₁'(x), with series near 0
+        // (one `expm1`: e^x = 1 + (e^x − 1))
         let phi = |x: f64| -> (f64, f64, f64) {
-            let e = x.exp();
+            let em1 = x.exp_m1();
+            let e = 1.0 + em1;
             if x.abs() < 1e-4 {
                 (e, 1.0 + x / 2.0 + x * x / 6.0, 0.5 + x / 3.0 + x * x / 8.0)
             } else {
-                let p1 = x.exp_m1() / x;
-                (e, p1, (e * x - x.exp_m1()) / (x * x))
+                (e, em1 / x, (e * x - em1) / (x * x))
             }
         };
         // pass 1: z from z_0 = 0, the period gain P and the periodic z_0

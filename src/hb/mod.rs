@@ -619,6 +619,59 @@ struct Cyclic {
 }
 
 impl Cyclic {
+    /// Adds the linear part of the reduced residual to `r` (sector 0, at the
+    /// sector-0 coefficients `x`): the balance of [`Self::reduced_linear`],
+    /// `R̄ = K̄ Q̄` for the mean and, per harmonic, `R_c = D_c Q_c + D_s Q_s +
+    /// w (C_c Q_s − C_s Q_c)`, `R_s = D_c Q_s − D_s Q_c − w (C_c Q_c + C_s Q_s)`,
+    /// minus the sector-0 forcing `f0` (already scaled).
+    fn reduced_linear_residual(
+        &self,
+        layout: &[Coefficient],
+        x: &[f64],
+        omega: f64,
+        f0: impl Fn(usize) -> f64,
+        r: &mut [f64],
+    ) {
+        let s = self.sector;
+        let mut b = 0;
+        while b < layout.len() {
+            match layout[b] {
+                Coefficient::Mean => {
+                    let k0 = &self.lin[b][0];
+                    for l in 0..s {
+                        let mut v = -f0(b * s + l);
+                        for l2 in 0..s {
+                            v += k0[(l, l2)] * x[b * s + l2];
+                        }
+                        r[b * s + l] += v;
+                    }
+                    b += 1;
+                }
+                Coefficient::Cos(h) | Coefficient::Sin(h) => {
+                    let [kc, ks, mc, ms, cc, cs] = &self.lin[b][..] else {
+                        b += 2;
+                        continue;
+                    };
+                    let w = h as f64 * omega;
+                    let (bc, bs) = (b * s, (b + 1) * s);
+                    for l in 0..s {
+                        let (mut rc, mut rs) = (-f0(bc + l), -f0(bs + l));
+                        for l2 in 0..s {
+                            let dc = kc[(l, l2)] - w * w * mc[(l, l2)];
+                            let ds = ks[(l, l2)] - w * w * ms[(l, l2)];
+                            let (qc, qs) = (x[bc + l2], x[bs + l2]);
+                            rc += dc * qc + ds * qs + w * (cc[(l, l2)] * qs - cs[(l, l2)] * qc);
+                            rs += dc * qs - ds * qc - w * (cc[(l, l2)] * qc + cs[(l, l2)] * qs);
+                        }
+                        r[bc + l] += rc;
+                        r[bs + l] += rs;
+                    }
+                    b += 2;
+                }
+            }
+        }
+    }
+
     /// Adds the linear part of the reduced `∂R/∂X` to `fx` and of `∂R/∂Ω`
     /// (at the sector-0 coefficients `x`) to `fp`. For the cosine/sine pair of
     /// `h`, `w = hΩ`, `D_{c,s} = K_{c,s} − w² M_{c,s}`: the sector-0 balance
@@ -1482,9 +1535,29 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
             return self.nonlinear(x, omega, r, None, None);
         };
         self.expand(&mut cy, x);
-        self.linear_residual(&cy.full_x, omega, &mut cy.full_r);
-        let out = self.nonlinear(&cy.full_x, omega, &mut cy.full_r, None, None);
-        self.restrict(&cy, &cy.full_r, r);
+        let out = if self.has_dlft() {
+            // DLFT predicts from the full linear residual on its rows
+            self.linear_residual(&cy.full_x, omega, &mut cy.full_r);
+            let out = self.nonlinear(&cy.full_x, omega, &mut cy.full_r, None, None);
+            self.restrict(&cy, &cy.full_r, r);
+            out
+        } else {
+            // the elements on the full ring, the linear part reduced
+            cy.full_r.fill(0.0);
+            let out = self.nonlinear(&cy.full_x, omega, &mut cy.full_r, None, None);
+            self.restrict(&cy, &cy.full_r, r);
+            let (n, s) = (self.n, cy.sector);
+            let scale = self.forcing_scale;
+            let forcing = &self.forcing;
+            cy.reduced_linear_residual(
+                &self.layout,
+                x,
+                omega,
+                |i| scale * forcing[(i / s) * n + i % s],
+                r,
+            );
+            out
+        };
         self.cyclic = Some(cy);
         out
     }
