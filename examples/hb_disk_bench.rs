@@ -61,7 +61,11 @@ const VARIANTS: [(&str, bool, Predictor); 4] = [
 
 /// Newton solves marched over `ratios` (`support::hb_march`, substeps
 /// where Newton fails, as `hb_disk_frf`): `(iterations, jacobians)`.
-fn march(ratios: &[f64], chord: Option<f64>, predictor: Predictor) -> stickslip::Result<(usize, usize)> {
+fn march(
+    ratios: &[f64],
+    chord: Option<f64>,
+    predictor: Predictor,
+) -> stickslip::Result<(usize, usize)> {
     let mut hb = disk_hb()?;
     let w = presets::omega_nd_open(1);
     let omegas: Vec<f64> = ratios.iter().map(|r| r * w).collect();

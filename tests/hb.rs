@@ -1081,11 +1081,10 @@ fn chord_newton_equals_full_newton_on_the_duffing_branch() {
         let inv_norm = (0..nu)
             .map(|i| (0..nu).map(|j| inv[(i, j)].abs()).sum::<f64>())
             .fold(0.0, f64::max);
-        let dx = sc
-            .x
-            .iter()
-            .zip(&sf.x)
-            .fold(0.0_f64, |m, (a, b)| m.max((a - b).abs()));
+        let dx =
+            sc.x.iter()
+                .zip(&sf.x)
+                .fold(0.0_f64, |m, (a, b)| m.max((a - b).abs()));
         assert!(
             dx <= 1.05 * inv_norm * 2.0 * tol + 1e-14,
             "Ω = {omega}: {dx:e} vs {:e}",
@@ -1101,13 +1100,17 @@ fn chord_newton_equals_full_newton_on_the_duffing_branch() {
     for bad in [0.0, 1.0, -0.5, f64::NAN] {
         assert!(matches!(
             NewtonSettings::default().chord(bad),
-            Err(Error::InvalidParameter { name: "refresh_above", .. })
+            Err(Error::InvalidParameter {
+                name: "refresh_above",
+                ..
+            })
         ));
     }
     let far = vec![10.0; nu];
-    let fail = hb
-        .solve(&far, 1.0, &chord.max_iterations(1))
-        .unwrap_err();
-    assert!(matches!(fail.error, Error::NoConvergence { iterations: 1, .. }));
+    let fail = hb.solve(&far, 1.0, &chord.max_iterations(1)).unwrap_err();
+    assert!(matches!(
+        fail.error,
+        Error::NoConvergence { iterations: 1, .. }
+    ));
     assert!(fail.x != far && fail.residual < fail.history[0]);
 }

@@ -196,7 +196,9 @@ fn disk_chord_newton_march_equals_full_newton_at_the_sweep_ratios() -> Result<()
     let tol = 1e-10;
     let w = presets::omega_nd_open(1);
     let ratios: Vec<f64> = (0..=32).map(|k| f64::from(400 + 25 * k) / 1000.0).collect();
-    let full = NewtonSettings::default().max_iterations(100).tolerance(tol)?;
+    let full = NewtonSettings::default()
+        .max_iterations(100)
+        .tolerance(tol)?;
     let chord = full.chord(0.25)?;
     let mut hb = disk_hb(1, h, nt, true)?;
     let nu = hb.unknowns();
@@ -232,11 +234,10 @@ fn disk_chord_newton_march_equals_full_newton_at_the_sweep_ratios() -> Result<()
             .map(|i| (0..nu).map(|j| inv[(i, j)].abs()).sum::<f64>())
             .fold(0.0, f64::max);
         let bound = inv_norm * 2.0 * tol;
-        let dx = sc
-            .x
-            .iter()
-            .zip(&sf.x)
-            .fold(0.0_f64, |m, (a, b)| m.max((a - b).abs()));
+        let dx =
+            sc.x.iter()
+                .zip(&sf.x)
+                .fold(0.0_f64, |m, (a, b)| m.max((a - b).abs()));
         worst_ratio = worst_ratio.max(dx / bound);
         assert!(
             dx <= 1.05 * bound + 1e-13,

@@ -114,9 +114,7 @@ fn substeps<L: FrictionLaw, E: Excitation>(
         sub *= 2;
     }
     // past a fold of the branch marched on: the linear response at `w1`
-    eprintln!(
-        "  HB march: no solution continued to ω = {w1:.4}, restarting from the linear guess"
-    );
+    eprintln!("  HB march: no solution continued to ω = {w1:.4}, restarting from the linear guess");
     out.restarts += 1;
     let x0 = hb.linear_guess(w1)?;
     let sol = hb.solve(&x0, w1, newton)?;

@@ -1402,15 +1402,7 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
                     }
                 }
                 if let (Some((fx, fp)), Some(cy)) = (jac.as_mut(), reduce) {
-                    scatter_reduced(
-                        cy,
-                        &self.layout,
-                        dir,
-                        &self.local_j,
-                        &self.local_g,
-                        fx,
-                        fp,
-                    );
+                    scatter_reduced(cy, &self.layout, dir, &self.local_j, &self.local_g, fx, fp);
                 } else if let Some((fx, fp)) = jac.as_mut() {
                     for a in 0..m {
                         for &(d, w) in dir {
@@ -1610,9 +1602,11 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
     /// (`Q_c' = Q_c cos θ + Q_s sin θ`, `Q_s' = Q_s cos θ − Q_c sin θ`,
     /// `θ = h j Δφ`); the residual is the balance of sector 0, with the
     /// contacts that touch it (across the cyclic boundary included). Only those
-    /// elements go through the AFT and the Newton matrix is one sector's, so the
-    /// cost barely grows with `N` (the linear terms are still read from the
-    /// full matrices).
+    /// elements go through the AFT and the Newton matrix is one sector's; the
+    /// linear part of the residual and of the Jacobian comes from the
+    /// sector-0 rotation sums of `K`, `M`, `C` (tabulated once) and the element
+    /// Jacobians go straight into the sector's rows and columns, so the cost of
+    /// a Newton iteration does not grow with `N` beyond the expansion of `X`.
     ///
     /// The system must be tuned and cyclic (sector `j` dofs `j s … j s + s − 1`,
     /// every sector alike); the forcing must be the running wave (checked).
@@ -1899,14 +1893,8 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
             // columns (no full-ring matrix); the linear part is added reduced
             fx.fill(0.0);
             fp.fill(0.0);
-            let out = self.nonlinear_into(
-                &cy.full_x,
-                omega,
-                &mut r,
-                Some((fx, fp)),
-                None,
-                Some(&cy),
-            );
+            let out =
+                self.nonlinear_into(&cy.full_x, omega, &mut r, Some((fx, fp)), None, Some(&cy));
             cy.reduced_linear(&self.layout, x, omega, fx, fp);
             self.cyclic = Some(cy);
             out
