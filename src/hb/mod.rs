@@ -418,14 +418,18 @@ struct Element {
 pub struct NewtonSettings {
     max_iterations: usize,
     tolerance: f64,
+    /// Modified (chord) Newton: refresh the Jacobian when the residual
+    /// contraction `‖R_{k+1}‖₂/‖R_k‖₂` exceeds this (`None`: full Newton).
+    chord: Option<f64>,
 }
 
 impl Default for NewtonSettings {
-    /// 50 iterations, `‖R‖_∞ ≤ 10⁻¹⁰`.
+    /// 50 iterations, `‖R‖_∞ ≤ 10⁻¹⁰`, full Newton.
     fn default() -> Self {
         Self {
             max_iterations: 50,
             tolerance: 1e-10,
+            chord: None,
         }
     }
 }
@@ -443,6 +447,33 @@ impl NewtonSettings {
         positive("tolerance", tolerance)?;
         Ok(Self { tolerance, ..self })
     }
+    /// Modified (chord) Newton (Kelley, *Iterative Methods for Linear and
+    /// Nonlinear Equations*, SIAM 1995, sec. 5.4; Deuflhard, *Newton Methods
+    /// for Nonlinear Problems*, Springer 2004, sec. 2.1.4): the LU
+    /// factorisation of one Jacobian is reused for the steps `Δ_k = −J⁻¹R(X_k)`
+    /// while the residual contracts, `‖R(X_k + Δ_k)‖₂ ≤ refresh_above ·
+    /// ‖R(X_k)‖₂`; above that rate the Jacobian is refreshed at the next
+    /// iterate, and a chord step that does not decrease the residual is
+    /// discarded and redone as a full (line-searched) Newton step. The first
+    /// matrix of a solve is the last one of the previous chord solve of the
+    /// same problem (a march over frequencies pays for few Jacobians). The
+    /// convergence test and the iteration budget are those of full Newton, so
+    /// the solution satisfies the same `‖R‖_∞ ≤ tolerance`.
+    ///
+    /// Errors: `refresh_above` outside `(0, 1)`.
+    pub fn chord(self, refresh_above: f64) -> Result<Self> {
+        if !(refresh_above > 0.0 && refresh_above < 1.0) {
+            return Err(Error::InvalidParameter {
+                name: "refresh_above",
+                value: refresh_above,
+                reason: "the contraction rate that refreshes the Jacobian must lie in (0, 1)",
+            });
+        }
+        Ok(Self {
+            chord: Some(refresh_above),
+            ..self
+        })
+    }
 }
 
 /// A converged harmonic-balance solution.
@@ -454,6 +485,9 @@ pub struct HbSolution {
     pub omega: f64,
     /// Newton iterations taken.
     pub iterations: usize,
+    /// Jacobians evaluated (and factorised); equal to [`Self::iterations`]
+    /// in full Newton, fewer with [`NewtonSettings::chord`].
+    pub jacobians: usize,
     /// `‖R(X)‖_∞` at the solution.
     pub residual: f64,
 }
@@ -556,7 +590,12 @@ pub struct HarmonicBalance<L, E> {
     dlft_jg: DMatrix<f64>,
     /// Bifurcation tests and the last Hill multipliers.
     hill: hill::HillState,
+    /// The last factorised Jacobian of a chord solve ([`NewtonSettings::chord`]).
+    chord_lu: Option<LuFactors>,
 }
+
+/// LU factors of a harmonic-balance Jacobian.
+type LuFactors = nalgebra::linalg::LU<f64, nalgebra::Dyn, nalgebra::Dyn>;
 
 /// One-sector reduction of a tuned cyclic structure under a running wave.
 #[derive(Debug, Clone)]
@@ -577,12 +616,62 @@ struct Cyclic {
     /// the cosine block of `h` (`X_c = Σ_j X_{0j} cos θ_j`, `X_s = Σ_j X_{0j} sin θ_j`,
     /// `X_{0j}` the sector-0 rows, sector-`j` columns), empty for a sine block.
     lin: Vec<Vec<DMatrix<f64>>>,
-    /// Dofs whose rows of `full_fx` the Jacobian writes: sector 0 and the
-    /// dofs of the active elements.
-    rows: Vec<usize>,
 }
 
 impl Cyclic {
+    /// Adds the linear part of the reduced residual to `r` (sector 0, at the
+    /// sector-0 coefficients `x`): the balance of [`Self::reduced_linear`],
+    /// `R̄ = K̄ Q̄` for the mean and, per harmonic, `R_c = D_c Q_c + D_s Q_s +
+    /// w (C_c Q_s − C_s Q_c)`, `R_s = D_c Q_s − D_s Q_c − w (C_c Q_c + C_s Q_s)`,
+    /// minus the sector-0 forcing `f0` (already scaled).
+    fn reduced_linear_residual(
+        &self,
+        layout: &[Coefficient],
+        x: &[f64],
+        omega: f64,
+        f0: impl Fn(usize) -> f64,
+        r: &mut [f64],
+    ) {
+        let s = self.sector;
+        let mut b = 0;
+        while b < layout.len() {
+            match layout[b] {
+                Coefficient::Mean => {
+                    let k0 = &self.lin[b][0];
+                    for l in 0..s {
+                        let mut v = -f0(b * s + l);
+                        for l2 in 0..s {
+                            v += k0[(l, l2)] * x[b * s + l2];
+                        }
+                        r[b * s + l] += v;
+                    }
+                    b += 1;
+                }
+                Coefficient::Cos(h) | Coefficient::Sin(h) => {
+                    let [kc, ks, mc, ms, cc, cs] = &self.lin[b][..] else {
+                        b += 2;
+                        continue;
+                    };
+                    let w = h as f64 * omega;
+                    let (bc, bs) = (b * s, (b + 1) * s);
+                    for l in 0..s {
+                        let (mut rc, mut rs) = (-f0(bc + l), -f0(bs + l));
+                        for l2 in 0..s {
+                            let dc = kc[(l, l2)] - w * w * mc[(l, l2)];
+                            let ds = ks[(l, l2)] - w * w * ms[(l, l2)];
+                            let (qc, qs) = (x[bc + l2], x[bs + l2]);
+                            rc += dc * qc + ds * qs + w * (cc[(l, l2)] * qs - cs[(l, l2)] * qc);
+                            rs += dc * qs - ds * qc - w * (cc[(l, l2)] * qc + cs[(l, l2)] * qs);
+                        }
+                        r[bc + l] += rc;
+                        r[bs + l] += rs;
+                    }
+                    b += 2;
+                }
+            }
+        }
+    }
+
     /// Adds the linear part of the reduced `∂R/∂X` to `fx` and of `∂R/∂Ω`
     /// (at the sector-0 coefficients `x`) to `fp`. For the cosine/sine pair of
     /// `h`, `w = hΩ`, `D_{c,s} = K_{c,s} − w² M_{c,s}`: the sector-0 balance
@@ -641,6 +730,52 @@ impl Cyclic {
                         fp[bs + l] += ps;
                     }
                     b += 2;
+                }
+            }
+        }
+    }
+}
+
+/// Adds one element's Jacobian `J_e = ∂F_A/∂U_B` (`m × m`) and `∂F_A/∂Ω`
+/// (`g`) on the direction `dir` to the one-sector `fx`, `fp`: the sector-0
+/// rows `(A, d)`, `d < s`, and the columns of dof `d₂` (sector `j = d₂ / s`,
+/// local dof `l₂`) contracted with `∂X_full/∂X` (the rotation of sector `j`:
+/// `X_c(j) = X_c cos θ_j + X_s sin θ_j`, `X_s(j) = X_s cos θ_j − X_c sin θ_j`),
+/// as [`HarmonicBalance::reduce_jacobian`] does on the full matrix.
+fn scatter_reduced(
+    cy: &Cyclic,
+    layout: &[Coefficient],
+    dir: &[(usize, f64)],
+    jac: &DMatrix<f64>,
+    g: &[f64],
+    fx: &mut DMatrix<f64>,
+    fp: &mut [f64],
+) {
+    let (s, sectors) = (cy.sector, cy.sectors);
+    let m = layout.len();
+    for &(d, w) in dir.iter().filter(|(d, _)| *d < s) {
+        for a in 0..m {
+            let row = a * s + d;
+            fp[row] += w * g[a];
+            for (b, coef) in layout.iter().enumerate() {
+                let v = w * jac[(a, b)];
+                for &(d2, w2) in dir {
+                    let (j, l2) = (d2 / s, d2 % s);
+                    let vv = v * w2;
+                    match *coef {
+                        Coefficient::Mean => fx[(row, b * s + l2)] += vv,
+                        Coefficient::Cos(_) => {
+                            let (sn, cs) = cy.rot[b * sectors + j];
+                            fx[(row, b * s + l2)] += vv * cs;
+                            fx[(row, (b + 1) * s + l2)] += vv * sn;
+                        }
+                        Coefficient::Sin(_) => {
+                            // the rotation of the pair, tabulated at both blocks
+                            let (sn, cs) = cy.rot[b * sectors + j];
+                            fx[(row, (b - 1) * s + l2)] -= vv * sn;
+                            fx[(row, b * s + l2)] += vv * cs;
+                        }
+                    }
                 }
             }
         }
@@ -864,6 +999,7 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
             },
             layout,
             hill: hill::HillState::default(),
+            chord_lu: None,
         })
     }
 
@@ -1181,8 +1317,24 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
         x: &[f64],
         omega: f64,
         r: &mut [f64],
+        jac: Option<(&mut DMatrix<f64>, &mut [f64])>,
+        fv: Option<&mut DMatrix<f64>>,
+    ) -> Result<()> {
+        self.nonlinear_into(x, omega, r, jac, fv, None)
+    }
+
+    /// [`Self::nonlinear`]; with `reduce`, `x` and `r` are full-ring vectors
+    /// but `jac` is the one-sector `∂R/∂X` (sector-0 rows, the columns
+    /// contracted with `∂X_full/∂X`, as [`Self::reduce_jacobian`]), assembled
+    /// directly from the element Jacobians (no DLFT element, no `fv`).
+    fn nonlinear_into(
+        &mut self,
+        x: &[f64],
+        omega: f64,
+        r: &mut [f64],
         mut jac: Option<(&mut DMatrix<f64>, &mut [f64])>,
         mut fv: Option<&mut DMatrix<f64>>,
+        reduce: Option<&Cyclic>,
     ) -> Result<()> {
         let n = self.n;
         let m = self.layout.len();
@@ -1249,7 +1401,9 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
                         r[a * n + d] += w * self.local_f[a];
                     }
                 }
-                if let Some((fx, fp)) = jac.as_mut() {
+                if let (Some((fx, fp)), Some(cy)) = (jac.as_mut(), reduce) {
+                    scatter_reduced(cy, &self.layout, dir, &self.local_j, &self.local_g, fx, fp);
+                } else if let Some((fx, fp)) = jac.as_mut() {
                     for a in 0..m {
                         for &(d, w) in dir {
                             fp[a * n + d] += w * self.local_g[a];
@@ -1373,9 +1527,29 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
             return self.nonlinear(x, omega, r, None, None);
         };
         self.expand(&mut cy, x);
-        self.linear_residual(&cy.full_x, omega, &mut cy.full_r);
-        let out = self.nonlinear(&cy.full_x, omega, &mut cy.full_r, None, None);
-        self.restrict(&cy, &cy.full_r, r);
+        let out = if self.has_dlft() {
+            // DLFT predicts from the full linear residual on its rows
+            self.linear_residual(&cy.full_x, omega, &mut cy.full_r);
+            let out = self.nonlinear(&cy.full_x, omega, &mut cy.full_r, None, None);
+            self.restrict(&cy, &cy.full_r, r);
+            out
+        } else {
+            // the elements on the full ring, the linear part reduced
+            cy.full_r.fill(0.0);
+            let out = self.nonlinear(&cy.full_x, omega, &mut cy.full_r, None, None);
+            self.restrict(&cy, &cy.full_r, r);
+            let (n, s) = (self.n, cy.sector);
+            let scale = self.forcing_scale;
+            let forcing = &self.forcing;
+            cy.reduced_linear_residual(
+                &self.layout,
+                x,
+                omega,
+                |i| scale * forcing[(i / s) * n + i % s],
+                r,
+            );
+            out
+        };
         self.cyclic = Some(cy);
         out
     }
@@ -1428,9 +1602,11 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
     /// (`Q_c' = Q_c cos θ + Q_s sin θ`, `Q_s' = Q_s cos θ − Q_c sin θ`,
     /// `θ = h j Δφ`); the residual is the balance of sector 0, with the
     /// contacts that touch it (across the cyclic boundary included). Only those
-    /// elements go through the AFT and the Newton matrix is one sector's, so the
-    /// cost barely grows with `N` (the linear terms are still read from the
-    /// full matrices).
+    /// elements go through the AFT and the Newton matrix is one sector's; the
+    /// linear part of the residual and of the Jacobian comes from the
+    /// sector-0 rotation sums of `K`, `M`, `C` (tabulated once) and the element
+    /// Jacobians go straight into the sector's rows and columns, so the cost of
+    /// a Newton iteration does not grow with `N` beyond the expansion of `X`.
     ///
     /// The system must be tuned and cyclic (sector `j` dofs `j s … j s + s − 1`,
     /// every sector alike); the forcing must be the running wave (checked).
@@ -1467,7 +1643,6 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
             full_fp: vec![0.0; nm],
             rot: Vec::new(),
             lin: Vec::new(),
-            rows: Vec::new(),
         };
         let m = self.layout.len();
         cy.rot = (0..m * sectors)
@@ -1541,15 +1716,9 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
                     .any(|&(d, _)| d < sector_dofs)
             })
             .collect();
-        let mut rows: Vec<usize> = (0..sector_dofs).collect();
-        for &e in &self.active {
-            rows.extend(self.elements[e].direction.iter().map(|&(d, _)| d));
-        }
-        rows.sort_unstable();
-        rows.dedup();
-        cy.rows = rows;
         self.local_j = DMatrix::zeros(self.layout.len(), self.layout.len());
         self.cyclic = Some(cy);
+        self.chord_lu = None;
         Ok(self)
     }
 
@@ -1720,26 +1889,12 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
             out
         } else if let Some(mut cy) = self.cyclic.take() {
             self.expand(&mut cy, x);
-            // only the rows the nonlinear elements write and the reduction
-            // reads are cleared; the linear part is added reduced
-            let nm = cy.full_fp.len();
-            for a in 0..self.layout.len() {
-                for &d in &cy.rows {
-                    let row = a * self.n + d;
-                    cy.full_fp[row] = 0.0;
-                    for col in 0..nm {
-                        cy.full_fx[(row, col)] = 0.0;
-                    }
-                }
-            }
-            let out = self.nonlinear(
-                &cy.full_x,
-                omega,
-                &mut r,
-                Some((&mut cy.full_fx, &mut cy.full_fp)),
-                None,
-            );
-            self.reduce_jacobian(&cy, fx, fp);
+            // the element Jacobians go straight into the sector's rows and
+            // columns (no full-ring matrix); the linear part is added reduced
+            fx.fill(0.0);
+            fp.fill(0.0);
+            let out =
+                self.nonlinear_into(&cy.full_x, omega, &mut r, Some((fx, fp)), None, Some(&cy));
             cy.reduced_linear(&self.layout, x, omega, fx, fp);
             self.cyclic = Some(cy);
             out
@@ -1783,7 +1938,8 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
 
     /// Solves `R(X, Ω) = 0` at fixed `Ω` from `x0` by Newton's method with a
     /// backtracking line search on `‖R‖₂` (steps halved up to 20 times until
-    /// the residual decreases).
+    /// the residual decreases), or by modified (chord) Newton if
+    /// [`NewtonSettings::chord`] is set.
     ///
     /// Errors ([`HbFailure`], with the last iterate `X`, its residual norm, the
     /// iterations and the residual history; `?` turns it into its
@@ -1818,6 +1974,12 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
                 history,
             }
         };
+        // chord Newton starts from the factors of the previous chord solve
+        let mut lu = match settings.chord {
+            Some(_) => self.chord_lu.take().filter(|f| f.l().nrows() == nu),
+            None => None,
+        };
+        let mut jacobians = 0;
         if let Err(e) = self.residual(&x, omega, &mut r) {
             return Err(fail(e, x, 0, history));
         }
@@ -1827,28 +1989,62 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
             let res = norm_inf(&r);
             history.push(res);
             if res <= settings.tolerance {
+                if settings.chord.is_some() {
+                    self.chord_lu = lu;
+                }
                 return Ok(HbSolution {
                     x,
                     omega,
                     iterations: it,
+                    jacobians,
                     residual: res,
                 });
             }
             if it == settings.max_iterations {
                 break;
             }
-            if let Err(e) = self.jacobian(&x, omega, &mut fx, &mut fp) {
-                return Err(fail(e, x, it, history));
-            }
             let rhs = nalgebra::DVector::from_iterator(nu, r.iter().map(|v| -v));
-            let Some(dx) = fx.clone().lu().solve(&rhs) else {
+            let r0 = norm2(&r);
+            // a chord step with the factors of an earlier iterate, kept if the
+            // residual decreases
+            if let (Some(rate), Some(f)) = (settings.chord, lu.as_ref()) {
+                let mut kept = false;
+                if let Some(dx) = f.solve(&rhs) {
+                    for ((t, xi), d) in trial.iter_mut().zip(&x).zip(dx.iter()) {
+                        *t = xi + d;
+                    }
+                    if self.residual(&trial, omega, &mut r_trial).is_ok() {
+                        let r1 = norm2(&r_trial);
+                        if r1 < (1.0 - 1e-4) * r0 {
+                            kept = true;
+                            if r1 > rate * r0 {
+                                // slow contraction: a new Jacobian at the next iterate
+                                lu = None;
+                            }
+                        }
+                    }
+                }
+                if kept {
+                    std::mem::swap(&mut x, &mut trial);
+                    std::mem::swap(&mut r, &mut r_trial);
+                    continue;
+                }
+                lu = None;
+            }
+            if lu.is_none() {
+                if let Err(e) = self.jacobian(&x, omega, &mut fx, &mut fp) {
+                    return Err(fail(e, x, it, history));
+                }
+                jacobians += 1;
+                lu = Some(fx.clone().lu());
+            }
+            let Some(dx) = lu.as_ref().and_then(|f| f.solve(&rhs)) else {
                 let e = Error::SingularJacobian {
                     what: "harmonic-balance Jacobian",
                     parameter: omega,
                 };
                 return Err(fail(e, x, it, history));
             };
-            let r0 = norm2(&r);
             let mut alpha = 1.0;
             let mut accepted = false;
             for _ in 0..20 {
@@ -1873,6 +2069,10 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
             }
             std::mem::swap(&mut x, &mut trial);
             std::mem::swap(&mut r, &mut r_trial);
+            // full Newton refreshes at every iterate; chord keeps the factors
+            if settings.chord.is_none() {
+                lu = None;
+            }
         }
         let e = Error::NoConvergence {
             what: "harmonic-balance Newton",
