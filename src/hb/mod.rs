@@ -577,6 +577,16 @@ pub struct HarmonicBalance<L, E> {
     scratch_r: Vec<f64>,
     /// Elements evaluated by the AFT (all, or those touching sector 0).
     active: Vec<usize>,
+    /// One-sector reduction: per active element, `Some((i, j))` if it is the
+    /// active element at position `i` shifted by `j` sectors (same source,
+    /// `N_t j Δφ/2π` an integer): its force is that one's rotated, no AFT.
+    twins: Vec<Option<(usize, usize)>>,
+    /// `F_A`, `∂F_A/∂Ω`, `∂F_A/∂U_B` of every active element of the last
+    /// evaluation (the source of a twin), and the sector rotations `(sin, cos)`
+    /// at `b·N + j` (copied from the reduction).
+    twin_store: Vec<(Vec<f64>, Vec<f64>, DMatrix<f64>)>,
+    twin_rot: Vec<(f64, f64)>,
+    twin_sectors: usize,
     cyclic: Option<Cyclic>,
     /// Factors on the forcing and on every contact's normal load (continuation
     /// parameters of [`Parameter`]).
@@ -982,6 +992,10 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
             local_jv: DMatrix::zeros(m, m),
             scratch_r: vec![0.0; n * m],
             active: (0..n_elements).collect(),
+            twins: Vec::new(),
+            twin_store: Vec::new(),
+            twin_rot: Vec::new(),
+            twin_sectors: 0,
             cyclic: None,
             forcing_scale: 1.0,
             load_scale: 1.0,
@@ -1360,39 +1374,58 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
                     )?;
                     continue;
                 }
-                self.project(e, x);
-                self.aft.synthesize(&self.coef, omega);
-                self.element_series_for(e, omega, jac.is_some())?;
-                let want_g = jac.is_some();
-                self.aft.project_force(
-                    &mut self.local_f,
-                    if want_g {
-                        Some(&mut self.local_g)
-                    } else {
-                        None
-                    },
-                );
-                let dynamic = matches!(self.elements[e].source, Source::Dynamic { .. });
-                if dynamic && fv.is_some() {
-                    return Err(Error::Unsupported {
-                    what: "Hill stability with a dynamic friction law",
-                    reason: "the internal state adds exponents the second-order Hill problem does not hold",
-                });
-                }
-                if dynamic && jac.is_some() {
-                    self.aft.dynamic_jacobian(&mut self.local_j);
-                } else if jac.is_some() || fv.is_some() {
-                    self.aft.jacobian(
-                        omega,
-                        &mut self.local_j,
-                        if fv.is_some() {
-                            Some(&mut self.local_jv)
+                let twin = if fv.is_none() {
+                    self.twins.get(ei).copied().flatten()
+                } else {
+                    None
+                };
+                if let Some((source, j)) = twin {
+                    // the source's forces rotated: no AFT
+                    self.twin_forces(source, j, jac.is_some());
+                } else {
+                    self.project(e, x);
+                    self.aft.synthesize(&self.coef, omega);
+                    self.element_series_for(e, omega, jac.is_some())?;
+                    let want_g = jac.is_some();
+                    self.aft.project_force(
+                        &mut self.local_f,
+                        if want_g {
+                            Some(&mut self.local_g)
                         } else {
                             None
                         },
                     );
-                    if let Source::Jenkins { k_t, .. } = self.elements[e].source {
-                        self.aft.jenkins_memory(k_t, &mut self.local_j);
+                    let dynamic = matches!(self.elements[e].source, Source::Dynamic { .. });
+                    if dynamic && fv.is_some() {
+                        return Err(Error::Unsupported {
+                    what: "Hill stability with a dynamic friction law",
+                    reason: "the internal state adds exponents the second-order Hill problem does not hold",
+                });
+                    }
+                    if dynamic && jac.is_some() {
+                        self.aft.dynamic_jacobian(&mut self.local_j);
+                    } else if jac.is_some() || fv.is_some() {
+                        self.aft.jacobian(
+                            omega,
+                            &mut self.local_j,
+                            if fv.is_some() {
+                                Some(&mut self.local_jv)
+                            } else {
+                                None
+                            },
+                        );
+                        if let Source::Jenkins { k_t, .. } = self.elements[e].source {
+                            self.aft.jenkins_memory(k_t, &mut self.local_j);
+                        }
+                    }
+                    if !self.twins.is_empty() {
+                        // kept for the twins of this element
+                        let (f, g, j) = &mut self.twin_store[ei];
+                        f.copy_from_slice(&self.local_f);
+                        g.copy_from_slice(&self.local_g);
+                        if jac.is_some() {
+                            j.copy_from(&self.local_j);
+                        }
                     }
                 }
                 let dir = &self.elements[e].direction;
@@ -1717,9 +1750,156 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
             })
             .collect();
         self.local_j = DMatrix::zeros(self.layout.len(), self.layout.len());
+        self.find_twins(&cy, phase_step, dlft);
         self.cyclic = Some(cy);
         self.chord_lu = None;
         Ok(self)
+    }
+
+    /// The active elements that are another active element shifted by `j`
+    /// sectors (direction dofs `d + j s mod n`, the same weights and the same
+    /// friction source): on the running wave their coefficients are that
+    /// one's rotated by `h j Δφ`, `U' = R_j U`, and if the AFT grid is shifted
+    /// onto itself (`N_t j Δφ / 2π` an integer) the discrete AFT is
+    /// shift-equivariant, `F(R_j U) = R_j F(U)`: so `F' = R_j F`,
+    /// `∂F'/∂Ω = R_j ∂F/∂Ω`, `∂F'/∂U' = R_j (∂F/∂U) R_jᵀ` exactly. None with
+    /// DLFT contacts or user forces.
+    fn find_twins(&mut self, cy: &Cyclic, phase_step: f64, dlft: bool) {
+        let m = self.layout.len();
+        let (n, s, sectors) = (self.n, cy.sector, cy.sectors);
+        self.twins = vec![None; self.active.len()];
+        self.twin_store =
+            vec![(vec![0.0; m], vec![0.0; m], DMatrix::zeros(m, m)); self.active.len()];
+        self.twin_rot = cy.rot.clone();
+        self.twin_sectors = sectors;
+        if dlft {
+            return;
+        }
+        let same_source = |a: &Source, b: &Source| match (a, b) {
+            (
+                Source::Friction {
+                    normal: n1,
+                    velocity: v1,
+                    ..
+                },
+                Source::Friction {
+                    normal: n2,
+                    velocity: v2,
+                    ..
+                },
+            )
+            | (
+                Source::Dynamic {
+                    normal: n1,
+                    velocity: v1,
+                    ..
+                },
+                Source::Dynamic {
+                    normal: n2,
+                    velocity: v2,
+                    ..
+                },
+            ) => n1 == n2 && v1 == v2,
+            (Source::Jenkins { k_t: k1, f_s: f1 }, Source::Jenkins { k_t: k2, f_s: f2 }) => {
+                k1 == k2 && f1 == f2
+            }
+            _ => false,
+        };
+        let samples = self.aft.n_t as f64;
+        for ib in 0..self.active.len() {
+            let eb = &self.elements[self.active[ib]];
+            'source: for ia in 0..ib {
+                if self.twins[ia].is_some() {
+                    continue;
+                }
+                let ea = &self.elements[self.active[ia]];
+                if ea.direction.len() != eb.direction.len() || !same_source(&ea.source, &eb.source)
+                {
+                    continue;
+                }
+                for j in 1..sectors {
+                    let shift = samples * j as f64 * phase_step / std::f64::consts::TAU;
+                    if (shift - shift.round()).abs() > 1e-9 {
+                        continue;
+                    }
+                    let shifted = ea
+                        .direction
+                        .iter()
+                        .zip(&eb.direction)
+                        .all(|(&(da, wa), &(db, wb))| (da + j * s) % n == db && wa == wb);
+                    if shifted {
+                        self.twins[ib] = Some((ia, j));
+                        break 'source;
+                    }
+                }
+            }
+        }
+    }
+
+    /// The twin's `local_f`, `local_g` (and `local_j` if `jac`) from its
+    /// source's stored ones rotated by the `j`-sector rotation (see
+    /// [`Self::find_twins`]).
+    fn twin_forces(&mut self, source: usize, j: usize, jac: bool) {
+        let m = self.layout.len();
+        let sectors = self.twin_sectors;
+        let (f, g, ja) = &self.twin_store[source];
+        let mut b = 0;
+        while b < m {
+            match self.layout[b] {
+                Coefficient::Mean => {
+                    self.local_f[b] = f[b];
+                    self.local_g[b] = g[b];
+                    b += 1;
+                }
+                Coefficient::Cos(_) | Coefficient::Sin(_) => {
+                    let (sn, cs) = self.twin_rot[b * sectors + j];
+                    self.local_f[b] = f[b] * cs + f[b + 1] * sn;
+                    self.local_f[b + 1] = f[b + 1] * cs - f[b] * sn;
+                    self.local_g[b] = g[b] * cs + g[b + 1] * sn;
+                    self.local_g[b + 1] = g[b + 1] * cs - g[b] * sn;
+                    b += 2;
+                }
+            }
+        }
+        if !jac {
+            return;
+        }
+        // R J Rᵀ: rows rotated into local_j, then its columns in place
+        let mut b = 0;
+        while b < m {
+            match self.layout[b] {
+                Coefficient::Mean => {
+                    for k in 0..m {
+                        self.local_j[(b, k)] = ja[(b, k)];
+                    }
+                    b += 1;
+                }
+                Coefficient::Cos(_) | Coefficient::Sin(_) => {
+                    let (sn, cs) = self.twin_rot[b * sectors + j];
+                    for k in 0..m {
+                        let (jc, js) = (ja[(b, k)], ja[(b + 1, k)]);
+                        self.local_j[(b, k)] = jc * cs + js * sn;
+                        self.local_j[(b + 1, k)] = js * cs - jc * sn;
+                    }
+                    b += 2;
+                }
+            }
+        }
+        let mut k = 0;
+        while k < m {
+            match self.layout[k] {
+                Coefficient::Mean => k += 1,
+                Coefficient::Cos(_) | Coefficient::Sin(_) => {
+                    let (sn, cs) = self.twin_rot[k * sectors + j];
+                    for i in 0..m {
+                        let (tc, ts) = (self.local_j[(i, k)], self.local_j[(i, k + 1)]);
+                        self.local_j[(i, k)] = tc * cs + ts * sn;
+                        self.local_j[(i, k + 1)] = ts * cs - tc * sn;
+                    }
+                    k += 2;
+                }
+            }
+        }
     }
 
     /// Sector-0 coefficients `x` to all sectors in `cy.full_x`.
