@@ -193,6 +193,18 @@ impl BlockTridiagonalLu {
     }
 }
 
+impl BlockTridiagonalLu {
+    /// Solves for `W` right-hand sides stored **interleaved**: entry `r` of
+    /// right-hand side `c` at `x[r W + c]` (`x.len()` is `W` times the
+    /// dimension). The inner loops run over the `W` right-hand sides with the
+    /// same coefficient, so they vectorise; each result is bit-identical to
+    /// [`Self::solve_in_place`] of that right-hand side (same operations in
+    /// the same order).
+    pub(crate) fn solve_interleaved<const W: usize>(&self, x: &mut [f64]) {
+        dispatch!(&self.inner, c => c.solve_interleaved::<W>(x))
+    }
+}
+
 /// The factorisation for block size `B`, stored for fast solves: the pivot
 /// blocks are kept as explicit inverses (computed from their pivoted LU), so
 /// a solve is a chain of small matrix–vector products whose critical path is
@@ -366,6 +378,56 @@ fn load<const B: usize>(x: &[f64]) -> [f64; B] {
     a
 }
 
+/// Block row `i` of `W` interleaved right-hand sides (`B` rows of `W`).
+#[inline]
+fn load_rows<const B: usize, const W: usize>(x: &[f64], i: usize) -> [[f64; W]; B] {
+    let mut a = [[0.0; W]; B];
+    for (r, row) in a.iter_mut().enumerate() {
+        let at = (i * B + r) * W;
+        row.copy_from_slice(&x[at..at + W]);
+    }
+    a
+}
+
+#[inline]
+fn store_rows<const B: usize, const W: usize>(x: &mut [f64], i: usize, a: &[[f64; W]; B]) {
+    for (r, row) in a.iter().enumerate() {
+        let at = (i * B + r) * W;
+        x[at..at + W].copy_from_slice(row);
+    }
+}
+
+/// `A X` for `W` interleaved columns, summed as [`mul_vec`] sums.
+#[inline]
+fn mul_rows<const B: usize, const W: usize>(a: &Blk<B>, x: &[[f64; W]; B]) -> [[f64; W]; B] {
+    let mut y = [[0.0; W]; B];
+    for i in 0..B {
+        for j in 0..B {
+            let f = a[i][j];
+            for c in 0..W {
+                y[i][c] += f * x[j][c];
+            }
+        }
+    }
+    y
+}
+
+/// `Y ← Y − A X` for `W` interleaved columns, as [`mul_vec_sub`] (the
+/// product summed first, then subtracted).
+#[inline]
+fn mul_rows_sub<const B: usize, const W: usize>(
+    y: &mut [[f64; W]; B],
+    a: &Blk<B>,
+    x: &[[f64; W]; B],
+) {
+    let s = mul_rows(a, x);
+    for i in 0..B {
+        for c in 0..W {
+            y[i][c] -= s[i][c];
+        }
+    }
+}
+
 impl<const B: usize> Core<B> {
     fn new(n: usize, cyclic: bool) -> Self {
         let m = if cyclic { n - 1 } else { n };
@@ -517,6 +579,45 @@ impl<const B: usize> Core<B> {
         }
     }
 
+    /// [`Self::solve`] of `W` right-hand sides stored interleaved
+    /// (`x[r W + c]`), with the same operations in the same order per
+    /// right-hand side.
+    fn solve_interleaved<const W: usize>(&self, x: &mut [f64]) {
+        let m = self.pinv.len();
+        let mut xb = [[0.0; W]; B];
+        if self.cyclic {
+            xb = load_rows::<B, W>(x, m);
+        }
+        let mut prev = [[0.0; W]; B];
+        for i in 0..m {
+            let mut y = mul_rows(&self.pinv[i], &load_rows::<B, W>(x, i));
+            if i > 0 {
+                mul_rows_sub(&mut y, &self.q[i], &prev);
+            }
+            store_rows(x, i, &y);
+            prev = y;
+        }
+        if self.cyclic {
+            for i in 0..m {
+                mul_rows_sub(&mut xb, &self.g[i], &load_rows::<B, W>(x, i));
+            }
+            xb = mul_rows(&self.sinv, &xb);
+            store_rows(x, m, &xb);
+        }
+        let mut next = [[0.0; W]; B];
+        for i in (0..m).rev() {
+            let mut xi = load_rows::<B, W>(x, i);
+            if i + 1 < m {
+                mul_rows_sub(&mut xi, &self.w[i], &next);
+            }
+            if self.cyclic {
+                mul_rows_sub(&mut xi, &self.v[i], &xb);
+            }
+            store_rows(x, i, &xi);
+            next = xi;
+        }
+    }
+
     fn solve(&self, x: &mut [f64]) {
         let m = self.pinv.len();
         let (body, border) = x.split_at_mut(m * B);
@@ -645,6 +746,35 @@ mod tests {
                     let mut x = col.to_vec();
                     lu.solve(&mut x).expect("length");
                     assert_eq!(x, got, "b = {b}, n = {n}, cyclic = {cyclic}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn interleaved_right_hand_sides_are_bit_identical_to_single_solves() {
+        for b in 1..=4 {
+            for (n, cyclic) in [(1, false), (5, false), (3, true), (7, true)] {
+                let a = random(b, n, cyclic, 17 + b as u64);
+                let mut lu = BlockTridiagonalLu::new(a.structure()).expect("structure");
+                lu.factor_shifted(6.0, &a).expect("regular");
+                let dim = b * n;
+                let mut seed = 5u64;
+                let cols: Vec<Vec<f64>> = (0..8)
+                    .map(|_| (0..dim).map(|_| lcg(&mut seed)).collect())
+                    .collect();
+                let mut x = vec![0.0; 8 * dim];
+                for (c, col) in cols.iter().enumerate() {
+                    for (r, v) in col.iter().enumerate() {
+                        x[r * 8 + c] = *v;
+                    }
+                }
+                lu.solve_interleaved::<8>(&mut x);
+                for (c, col) in cols.iter().enumerate() {
+                    let mut one = col.clone();
+                    lu.solve(&mut one).expect("length");
+                    let got: Vec<f64> = (0..dim).map(|r| x[r * 8 + c]).collect();
+                    assert_eq!(one, got, "b = {b}, n = {n}, cyclic = {cyclic}, column {c}");
                 }
             }
         }

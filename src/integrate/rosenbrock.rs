@@ -457,6 +457,31 @@ impl<M: RosenbrockMethod> Rosenbrock<M> {
         }
     }
 
+    /// [`Self::solve_many_with_step_factors`] for `W` right-hand sides stored
+    /// interleaved (entry `r` of right-hand side `c` at `rhs[r W + c]`);
+    /// `scratch` (length `dim`) carries one right-hand side through the dense
+    /// factors when the step did not use the block factors.
+    pub(crate) fn solve_interleaved_with_step_factors<const W: usize>(
+        &self,
+        rhs: &mut [f64],
+        scratch: &mut [f64],
+    ) {
+        match (&self.block_lu, self.factored_blocks) {
+            (Some(blu), true) => blu.solve_interleaved::<W>(rhs),
+            _ => {
+                for c in 0..W {
+                    for (r, s) in scratch.iter_mut().enumerate() {
+                        *s = rhs[r * W + c];
+                    }
+                    self.lu.solve(scratch);
+                    for (r, s) in scratch.iter().enumerate() {
+                        rhs[r * W + c] = *s;
+                    }
+                }
+            }
+        }
+    }
+
     /// Dense Jacobian and LU buffers of size `n` (allocated once, on the
     /// first need: at `init` in dense mode, at the first fallback in block mode).
     fn ensure_dense(&mut self, n: usize) {

@@ -79,24 +79,30 @@ impl Op {
             _ => {}
         }
     }
-    /// `out (+)= self · x` (added when `add`).
-    fn mul(&self, x: &[f64], out: &mut [f64], add: bool) {
+    /// `out (+)= self · X` (added when `add`) for `W` columns stored
+    /// interleaved: entry `r` of column `c` at `x[r W + c]`. The inner loops
+    /// run over the `W` columns with one coefficient of the matrix.
+    fn mul_interleaved<const W: usize>(&self, x: &[f64], out: &mut [f64], add: bool) {
         match self {
             Op::Block(b) => match b.block_size() {
-                2 => block_mul::<2>(b, x, out, add),
-                3 => block_mul::<3>(b, x, out, add),
-                _ => block_mul_any(b, x, out, add),
+                1 => block_mul_rows::<1, W>(b, x, out, add),
+                2 => block_mul_rows::<2, W>(b, x, out, add),
+                3 => block_mul_rows::<3, W>(b, x, out, add),
+                4 => block_mul_rows::<4, W>(b, x, out, add),
+                _ => block_mul_rows_any::<W>(b, x, out, add),
             },
             Op::Dense(m) => {
                 if !add {
                     out.fill(0.0);
                 }
-                let n = out.len();
-                for (j, &xj) in x.iter().enumerate() {
-                    if xj != 0.0 {
-                        let col = &m.as_slice()[j * n..(j + 1) * n];
-                        for (o, a) in out.iter_mut().zip(col) {
-                            *o += a * xj;
+                let n = m.nrows();
+                for (j, xj) in x.chunks_exact(W).enumerate() {
+                    let col = &m.as_slice()[j * n..(j + 1) * n];
+                    for (a, o) in col.iter().zip(out.chunks_exact_mut(W)) {
+                        if *a != 0.0 {
+                            for (o, x) in o.iter_mut().zip(xj) {
+                                *o += a * x;
+                            }
                         }
                     }
                 }
@@ -105,13 +111,19 @@ impl Op {
     }
 }
 
-/// `out (+)= A x` for a block-(cyclic-)tridiagonal `A` of block size `B`.
-/// The blocks outside an open chain's structure are zero, so the products
-/// wrap around as if it were cyclic.
-fn block_mul<const B: usize>(a: &BlockTridiagonal, x: &[f64], out: &mut [f64], add: bool) {
+/// `out (+)= A X` for a block-(cyclic-)tridiagonal `A` of block size `B` and
+/// `W` interleaved columns (`x[r W + c]`). The blocks outside an open chain's
+/// structure are zero, so the products wrap around as if it were cyclic.
+fn block_mul_rows<const B: usize, const W: usize>(
+    a: &BlockTridiagonal,
+    x: &[f64],
+    out: &mut [f64],
+    add: bool,
+) {
     let nb = a.blocks();
     let [diag, upper, lower] = a.parts();
-    for i in 0..nb {
+    let row = B * W;
+    for (i, o) in out.chunks_exact_mut(row).enumerate().take(nb) {
         let jp = if i + 1 == nb { 0 } else { i + 1 };
         let jm = if i == 0 { nb - 1 } else { i - 1 };
         let (d, u, l) = (
@@ -120,43 +132,73 @@ fn block_mul<const B: usize>(a: &BlockTridiagonal, x: &[f64], out: &mut [f64], a
             &lower[i * B * B..(i + 1) * B * B],
         );
         let (xi, xp, xm) = (
-            &x[i * B..(i + 1) * B],
-            &x[jp * B..(jp + 1) * B],
-            &x[jm * B..(jm + 1) * B],
+            &x[i * row..(i + 1) * row],
+            &x[jp * row..(jp + 1) * row],
+            &x[jm * row..(jm + 1) * row],
         );
-        for r in 0..B {
-            let mut acc = 0.0;
-            for c in 0..B {
-                acc += d[r * B + c] * xi[c] + u[r * B + c] * xp[c] + l[r * B + c] * xm[c];
+        for (r, o) in o.chunks_exact_mut(W).enumerate() {
+            let mut acc = [0.0; W];
+            for k in 0..B {
+                let (dv, uv, lv) = (d[r * B + k], u[r * B + k], l[r * B + k]);
+                let (a, b, c) = (
+                    &xi[k * W..(k + 1) * W],
+                    &xp[k * W..(k + 1) * W],
+                    &xm[k * W..(k + 1) * W],
+                );
+                for q in 0..W {
+                    acc[q] += dv * a[q] + uv * b[q] + lv * c[q];
+                }
             }
             if add {
-                out[i * B + r] += acc;
+                for (o, a) in o.iter_mut().zip(&acc) {
+                    *o += a;
+                }
             } else {
-                out[i * B + r] = acc;
+                o.copy_from_slice(&acc);
             }
         }
     }
 }
 
-fn block_mul_any(a: &BlockTridiagonal, x: &[f64], out: &mut [f64], add: bool) {
+fn block_mul_rows_any<const W: usize>(a: &BlockTridiagonal, x: &[f64], out: &mut [f64], add: bool) {
     let (b, nb) = (a.block_size(), a.blocks());
     let [diag, upper, lower] = a.parts();
     for i in 0..nb {
         let jp = if i + 1 == nb { 0 } else { i + 1 };
         let jm = if i == 0 { nb - 1 } else { i - 1 };
         for r in 0..b {
-            let mut acc = 0.0;
-            for c in 0..b {
-                let e = i * b * b + r * b + c;
-                acc += diag[e] * x[i * b + c] + upper[e] * x[jp * b + c] + lower[e] * x[jm * b + c];
+            let mut acc = [0.0; W];
+            for k in 0..b {
+                let e = i * b * b + r * b + k;
+                let (xi, xp, xm) = (
+                    &x[(i * b + k) * W..(i * b + k + 1) * W],
+                    &x[(jp * b + k) * W..(jp * b + k + 1) * W],
+                    &x[(jm * b + k) * W..(jm * b + k + 1) * W],
+                );
+                for q in 0..W {
+                    acc[q] += diag[e] * xi[q] + upper[e] * xp[q] + lower[e] * xm[q];
+                }
             }
+            let o = &mut out[(i * b + r) * W..(i * b + r + 1) * W];
             if add {
-                out[i * b + r] += acc;
+                for (o, a) in o.iter_mut().zip(&acc) {
+                    *o += a;
+                }
             } else {
-                out[i * b + r] = acc;
+                o.copy_from_slice(&acc);
             }
         }
     }
+}
+
+/// What every chunk of columns needs of the step.
+struct ChunkStep {
+    n: usize,
+    inv_h: f64,
+    tol: Option<crate::integrate::Tolerances>,
+    weighting: ColumnWeighting,
+    /// Index of the parameter column, if any (the last).
+    param_col: Option<usize>,
 }
 
 /// Buffers of the column stages (allocated at `init`, reused by every step).
@@ -176,10 +218,14 @@ struct Work {
     /// `∂F/∂p(t₀, y₀)`, `∂F/∂p` at a shifted point (scratch).
     fp0: Vec<f64>,
     fp1: Vec<f64>,
-    /// Column stage increments `K_1..K_6`, stage argument, state scratch.
+    /// Column stage increments `K_1..K_6`, stage argument and `φ₀` of one
+    /// chunk of columns, interleaved (entry `i` of column `c` at `i CHUNK + c`).
     kk: [Vec<f64>; 6],
     arg: Vec<f64>,
+    phi: Vec<f64>,
+    /// State scratch; one column for the dense solves.
     ytmp: Vec<f64>,
+    scratch: Vec<f64>,
     /// Dense output `cont₂`, `cont₃` of the columns (`n` per column).
     cont: [Vec<f64>; 2],
     /// Extra Jacobian evaluations (added to the integrator's count).
@@ -424,7 +470,9 @@ impl Work {
             fp1: vec![0.0; n],
             kk: std::array::from_fn(|_| vec![0.0; n * CHUNK]),
             arg: vec![0.0; n * CHUNK],
+            phi: vec![0.0; n * CHUNK],
             ytmp: vec![0.0; n],
+            scratch: vec![0.0; n],
             cont: std::array::from_fn(|_| vec![0.0; n * cols]),
             jacobians: 0,
         })
@@ -520,94 +568,130 @@ impl Work {
                 self.b_used[s] = used;
             }
         }
-        // the columns, CHUNK at a time: six stages each, solved together with
-        // the step's factors
+        // the columns, CHUNK (then 4, 2, 1) at a time, interleaved: six
+        // stages each, solved together with the step's factors
         let cols = var.columns();
-        let inv_h = 1.0 / h;
-        let tol = rodas.error_control();
+        let step = ChunkStep {
+            n,
+            inv_h: 1.0 / h,
+            tol: rodas.error_control(),
+            weighting,
+            param_col: var.param.map(|_| cols - 1),
+        };
         let mut err_sum = 0.0;
         let mut c0 = 0;
         while c0 < cols {
-            let w = CHUNK.min(cols - c0);
-            let len = w * n;
-            let phi0 = &z_prev[n + c0 * n..n + c0 * n + len];
-            let param_col = var.param.is_some() && c0 + w == cols;
-            for s in 0..6 {
-                let (done, rest) = self.kk.split_at_mut(s);
-                let ks = &mut rest[0][..len];
-                let arg = &mut self.arg[..len];
-                arg.copy_from_slice(phi0);
-                for (kj, &a) in done.iter().zip(&A[s]) {
-                    for (x, kv) in arg.iter_mut().zip(kj) {
-                        *x += a * kv;
-                    }
-                }
-                for (col, (x, p)) in ks
-                    .chunks_exact_mut(n)
-                    .zip(arg.chunks_exact(n).zip(phi0.chunks_exact(n)))
-                {
-                    self.a[s].mul(x, col, false);
-                    if self.b_used[s] {
-                        self.b[s].mul(p, col, true);
-                    }
-                }
-                for (kj, &cc) in done.iter().zip(&C[s]) {
-                    let cc = cc * inv_h;
-                    for (kv, kjv) in ks.iter_mut().zip(kj) {
-                        *kv += cc * kjv;
-                    }
-                }
-                if param_col {
-                    let last = &mut ks[len - n..];
-                    for (kv, g) in last.iter_mut().zip(&self.g[s]) {
-                        *kv += g;
-                    }
-                }
-                rodas.solve_many_with_step_factors(ks);
-            }
-            // φ₁ = (argument of stage 6) + K₆; dense output from K₁..K₅;
-            // K₆ is the columns' error estimate (stiffly accurate method)
-            let out = &mut z[n + c0 * n..n + c0 * n + len];
-            for (((o, a), k6), p) in out
-                .chunks_exact_mut(n)
-                .zip(self.arg[..len].chunks_exact(n))
-                .zip(self.kk[5][..len].chunks_exact(n))
-                .zip(phi0.chunks_exact(n))
-            {
-                for ((o, a), k6) in o.iter_mut().zip(a).zip(k6) {
-                    *o = a + k6;
-                }
-                let Some(tol) = tol else { continue };
-                match weighting {
-                    ColumnWeighting::Entrywise => {
-                        for ((o, k6), p) in o.iter().zip(k6).zip(p) {
-                            let e = k6 / (tol.atol + tol.rtol * o.abs().max(p.abs()));
-                            err_sum += e * e;
-                        }
-                    }
-                    ColumnWeighting::ColumnNorm => {
-                        let m = o.iter().chain(p).fold(0.0f64, |m, v| m.max(v.abs()));
-                        let sc = tol.atol + tol.rtol * m;
-                        err_sum += k6.iter().map(|k| (k / sc) * (k / sc)).sum::<f64>();
-                    }
-                }
-            }
-            let [c2, c3] = &mut self.cont;
-            let (c2, c3) = (&mut c2[c0 * n..c0 * n + len], &mut c3[c0 * n..c0 * n + len]);
-            c2.fill(0.0);
-            c3.fill(0.0);
-            for ((kj, &d2), &d3) in self.kk.iter().zip(&DENSE[0]).zip(&DENSE[1]) {
-                for ((a, b), kv) in c2.iter_mut().zip(c3.iter_mut()).zip(kj) {
-                    *a += d2 * kv;
-                    *b += d3 * kv;
-                }
-            }
+            let w = match cols - c0 {
+                left if left >= CHUNK => CHUNK,
+                left if left >= 4 => 4,
+                left if left >= 2 => 2,
+                _ => 1,
+            };
+            err_sum += match w {
+                CHUNK => self.chunk::<CHUNK>(rodas, &step, c0, z_prev, z),
+                4 => self.chunk::<4>(rodas, &step, c0, z_prev, z),
+                2 => self.chunk::<2>(rodas, &step, c0, z_prev, z),
+                _ => self.chunk::<1>(rodas, &step, c0, z_prev, z),
+            };
             c0 += w;
         }
         if z[n..].iter().any(|v| !v.is_finite()) {
             return Err(Error::NonFinite { t: t0 + h });
         }
         Ok((err_sum / (cols * n).max(1) as f64).sqrt())
+    }
+
+    /// Columns `c0..c0 + W` of `z_prev` through the step into `z` (`W`
+    /// interleaved columns); returns their sum of squared weighted errors.
+    fn chunk<const W: usize>(
+        &mut self,
+        rodas: &Rodas4,
+        step: &ChunkStep,
+        c0: usize,
+        z_prev: &[f64],
+        z: &mut [f64],
+    ) -> f64 {
+        let n = step.n;
+        let len = n * W;
+        let col = |c: usize| n + (c0 + c) * n..n + (c0 + c + 1) * n;
+        let phi = &mut self.phi[..len];
+        for c in 0..W {
+            for (i, v) in z_prev[col(c)].iter().enumerate() {
+                phi[i * W + c] = *v;
+            }
+        }
+        let phi = &self.phi[..len];
+        let param = step
+            .param_col
+            .filter(|p| (c0..c0 + W).contains(p))
+            .map(|p| p - c0);
+        for s in 0..6 {
+            let (done, rest) = self.kk.split_at_mut(s);
+            let ks = &mut rest[0][..len];
+            let arg = &mut self.arg[..len];
+            arg.copy_from_slice(phi);
+            for (kj, &a) in done.iter().zip(&A[s]) {
+                for (x, kv) in arg.iter_mut().zip(&kj[..len]) {
+                    *x += a * kv;
+                }
+            }
+            self.a[s].mul_interleaved::<W>(arg, ks, false);
+            if self.b_used[s] {
+                self.b[s].mul_interleaved::<W>(phi, ks, true);
+            }
+            for (kj, &cc) in done.iter().zip(&C[s]) {
+                let cc = cc * step.inv_h;
+                for (kv, kjv) in ks.iter_mut().zip(&kj[..len]) {
+                    *kv += cc * kjv;
+                }
+            }
+            if let Some(p) = param {
+                for (kv, g) in ks.iter_mut().skip(p).step_by(W).zip(&self.g[s]) {
+                    *kv += g;
+                }
+            }
+            rodas.solve_interleaved_with_step_factors::<W>(ks, &mut self.scratch);
+        }
+        // φ₁ = (argument of stage 6) + K₆; dense output from K₁..K₅; K₆ is
+        // the columns' error estimate (stiffly accurate method)
+        let mut err_sum = 0.0;
+        let (arg, k6) = (&self.arg[..len], &self.kk[5][..len]);
+        for c in 0..W {
+            let (out, p) = (&mut z[col(c)], &z_prev[col(c)]);
+            for (i, o) in out.iter_mut().enumerate() {
+                *o = arg[i * W + c] + k6[i * W + c];
+            }
+            let k6 = k6.iter().skip(c).step_by(W);
+            let Some(tol) = step.tol else { continue };
+            match step.weighting {
+                ColumnWeighting::Entrywise => {
+                    for ((o, k6), p) in out.iter().zip(k6).zip(p) {
+                        let e = k6 / (tol.atol + tol.rtol * o.abs().max(p.abs()));
+                        err_sum += e * e;
+                    }
+                }
+                ColumnWeighting::ColumnNorm => {
+                    let m = out.iter().chain(p).fold(0.0f64, |m, v| m.max(v.abs()));
+                    let sc = tol.atol + tol.rtol * m;
+                    err_sum += k6.map(|k| (k / sc) * (k / sc)).sum::<f64>();
+                }
+            }
+        }
+        let [c2, c3] = &mut self.cont;
+        for c in 0..W {
+            let at = (c0 + c) * n..(c0 + c + 1) * n;
+            let (c2, c3) = (&mut c2[at.clone()], &mut c3[at]);
+            for (i, (a, b)) in c2.iter_mut().zip(c3.iter_mut()).enumerate() {
+                let (mut x2, mut x3) = (0.0, 0.0);
+                for ((kj, &d2), &d3) in self.kk.iter().zip(&DENSE[0]).zip(&DENSE[1]) {
+                    x2 += d2 * kj[i * W + c];
+                    x3 += d3 * kj[i * W + c];
+                }
+                *a = x2;
+                *b = x3;
+            }
+        }
+        err_sum
     }
 }
 
