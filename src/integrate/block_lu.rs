@@ -173,27 +173,6 @@ impl BlockTridiagonalLu {
         dispatch!(&self.inner, c => c.solve(rhs))
     }
 
-    /// Solves for `rhs.len() / dim` right-hand sides stored one after the
-    /// other (`rhs.len()` a multiple of the dimension), four at a time: the
-    /// independent eliminations interleave (a single solve is a chain of
-    /// dependent small products). Each result is bit-identical to
-    /// [`Self::solve_in_place`] of that column.
-    pub(crate) fn solve_many_in_place(&self, rhs: &mut [f64]) {
-        let dim = self.structure().dim().unwrap_or(0);
-        if dim == 0 {
-            return;
-        }
-        let mut quads = rhs.chunks_exact_mut(4 * dim);
-        for q in &mut quads {
-            dispatch!(&self.inner, c => c.solve_many::<4>(q, dim))
-        }
-        for one in quads.into_remainder().chunks_exact_mut(dim) {
-            dispatch!(&self.inner, c => c.solve(one))
-        }
-    }
-}
-
-impl BlockTridiagonalLu {
     /// Solves for `W` right-hand sides stored **interleaved**: entry `r` of
     /// right-hand side `c` at `x[r W + c]` (`x.len()` is `W` times the
     /// dimension). The inner loops run over the `W` right-hand sides with the
@@ -367,11 +346,6 @@ fn mul_vec_sub<const B: usize>(y: &mut [f64; B], a: &Blk<B>, x: &[f64; B]) {
 }
 
 #[inline]
-fn prev_load<const B: usize>(x: &[f64], at: usize) -> [f64; B] {
-    load(&x[at..at + B])
-}
-
-#[inline]
 fn load<const B: usize>(x: &[f64]) -> [f64; B] {
     let mut a = [0.0; B];
     a.copy_from_slice(x);
@@ -528,57 +502,6 @@ impl<const B: usize> Core<B> {
         scale.is_finite() && growth.is_finite() && growth <= GROWTH_LIMIT * scale
     }
 
-    /// [`Self::solve`] of `C` right-hand sides of length `dim` stored one
-    /// after the other in `x`, interleaved block row by block row (the same
-    /// operations in the same order per column).
-    fn solve_many<const C: usize>(&self, x: &mut [f64], dim: usize) {
-        let m = self.pinv.len();
-        let mut xb = [[0.0; B]; C];
-        if self.cyclic {
-            for (c, xb) in xb.iter_mut().enumerate() {
-                *xb = load(&x[c * dim + m * B..c * dim + (m + 1) * B]);
-            }
-        }
-        let mut prev = [[0.0; B]; C];
-        for i in 0..m {
-            for c in 0..C {
-                let chunk = &mut x[c * dim + i * B..c * dim + (i + 1) * B];
-                let mut y = mul_vec(&self.pinv[i], &load(chunk));
-                if i > 0 {
-                    mul_vec_sub(&mut y, &self.q[i], &prev[c]);
-                }
-                chunk.copy_from_slice(&y);
-                prev[c] = y;
-            }
-        }
-        if self.cyclic {
-            for i in 0..m {
-                for c in 0..C {
-                    mul_vec_sub(&mut xb[c], &self.g[i], &prev_load::<B>(x, c * dim + i * B));
-                }
-            }
-            for (c, xb) in xb.iter_mut().enumerate() {
-                *xb = mul_vec(&self.sinv, xb);
-                x[c * dim + m * B..c * dim + (m + 1) * B].copy_from_slice(xb);
-            }
-        }
-        let mut next = [[0.0; B]; C];
-        for i in (0..m).rev() {
-            for c in 0..C {
-                let chunk = &mut x[c * dim + i * B..c * dim + (i + 1) * B];
-                let mut xi = load(chunk);
-                if i + 1 < m {
-                    mul_vec_sub(&mut xi, &self.w[i], &next[c]);
-                }
-                if self.cyclic {
-                    mul_vec_sub(&mut xi, &self.v[i], &xb[c]);
-                }
-                chunk.copy_from_slice(&xi);
-                next[c] = xi;
-            }
-        }
-    }
-
     /// [`Self::solve`] of `W` right-hand sides stored interleaved
     /// (`x[r W + c]`), with the same operations in the same order per
     /// right-hand side.
@@ -724,28 +647,6 @@ mod tests {
                 check(b, n, false, 6.0);
                 if n >= 3 {
                     check(b, n, true, 6.0);
-                }
-            }
-        }
-    }
-
-    #[test]
-    fn many_right_hand_sides_are_bit_identical_to_single_solves() {
-        for b in 1..=4 {
-            for (n, cyclic) in [(1, false), (5, false), (3, true), (7, true)] {
-                let a = random(b, n, cyclic, 7 + b as u64);
-                let mut lu = BlockTridiagonalLu::new(a.structure()).expect("structure");
-                lu.factor_shifted(6.0, &a).expect("regular");
-                let dim = b * n;
-                let mut seed = 99u64;
-                // 4 + 4 + 3 columns: two interleaved quadruples and single solves
-                let many: Vec<f64> = (0..11 * dim).map(|_| lcg(&mut seed)).collect();
-                let mut batched = many.clone();
-                lu.solve_many_in_place(&mut batched);
-                for (col, got) in many.chunks_exact(dim).zip(batched.chunks_exact(dim)) {
-                    let mut x = col.to_vec();
-                    lu.solve(&mut x).expect("length");
-                    assert_eq!(x, got, "b = {b}, n = {n}, cyclic = {cyclic}");
                 }
             }
         }

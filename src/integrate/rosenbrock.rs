@@ -445,20 +445,8 @@ impl<M: RosenbrockMethod> Rosenbrock<M> {
 
     /// Solves `E x = rhs` in place with the factors of the last accepted
     /// step, `E = I/(hγ) − J(t₀, y₀)` (block or dense, as the step used), for
-    /// `rhs.len() / dim` right-hand sides stored one after the other.
-    pub(crate) fn solve_many_with_step_factors(&self, rhs: &mut [f64]) {
-        match (&self.block_lu, self.factored_blocks) {
-            (Some(blu), true) => blu.solve_many_in_place(rhs),
-            _ => {
-                for one in rhs.chunks_exact_mut(self.y.len().max(1)) {
-                    self.lu.solve(one);
-                }
-            }
-        }
-    }
-
-    /// [`Self::solve_many_with_step_factors`] for `W` right-hand sides stored
-    /// interleaved (entry `r` of right-hand side `c` at `rhs[r W + c]`);
+    /// `W` right-hand sides stored interleaved (entry `r` of right-hand side
+    /// `c` at `rhs[r W + c]`);
     /// `scratch` (length `dim`) carries one right-hand side through the dense
     /// factors when the step did not use the block factors.
     pub(crate) fn solve_interleaved_with_step_factors<const W: usize>(

@@ -17,7 +17,7 @@ pub const MAX_DENSE_VARIATIONAL_DIM: usize = 512;
 /// Most retakes of one step for the columns' error test.
 const MAX_RETAKES: usize = 8;
 
-/// Columns propagated together (their solves interleave).
+/// Columns propagated together, interleaved (the remainder 4, 2, 1 at a time).
 const CHUNK: usize = 8;
 
 /// A Jacobian-like matrix in the storage the system provides.
@@ -273,9 +273,14 @@ struct Work {
 /// `h · clamp(0.9 err^(−1/4), 0.2, 6)` as for the state. Where the Jacobian jumps (the
 /// `|v|` of LuGre at zero relative velocity), the state's test alone lets the
 /// columns' error grow. Fixed steps have no test: then the columns are the
-/// derivative of the discrete map, as with [`Self::without_column_error_test`]. **Cost per step:** 11 extra
-/// Jacobian evaluations (the stages and the differences; `O(N)` each on a
-/// chain) and, per column, 12 structured products and 6 solves.
+/// derivative of the discrete map, as with [`Self::without_column_error_test`]. **Cost per step:** up to 13 extra
+/// Jacobian evaluations (the six stages, `∂J/∂t` and the six differences
+/// along `k_s`; `O(N)` each on a chain) and, per column, 11 structured
+/// products (stage 1 multiplies `φ₀` by `J(t₀, y₀) + B_1` at once) and 6
+/// solves. The columns go through the stages 8 at a time stored
+/// **interleaved** (entry `i` of column `c` at `8 i + c`), so that every
+/// coefficient of a block product or of the block-LU solve multiplies 8
+/// columns in one vectorised loop.
 ///
 /// Use it wherever the periodic functions take an integrator ([`super::shoot`],
 /// [`super::monodromy`], [`super::OrbitFamily`]) for stiff systems (LuGre
@@ -567,6 +572,10 @@ impl Work {
                 }
                 self.b_used[s] = used;
             }
+            if self.b_used[0] {
+                // stage 1 multiplies φ₀ by both: one product with the sum
+                self.b[0].add_scaled(&self.a[0], 1.0);
+            }
         }
         // the columns, CHUNK (then 4, 2, 1) at a time, interleaved: six
         // stages each, solved together with the step's factors
@@ -629,20 +638,36 @@ impl Work {
             let (done, rest) = self.kk.split_at_mut(s);
             let ks = &mut rest[0][..len];
             let arg = &mut self.arg[..len];
-            arg.copy_from_slice(phi);
-            for (kj, &a) in done.iter().zip(&A[s]) {
-                for (x, kv) in arg.iter_mut().zip(&kj[..len]) {
-                    *x += a * kv;
+            // one pass, W entries at a time: arg = φ₀ + Σ a_sj K_j,
+            // K_s ← Σ (c_sj/h) K_j; then K_s += J_s arg + B_s φ₀
+            let cs: [f64; 5] = std::array::from_fn(|j| C[s][j] * step.inv_h);
+            for (r, ((x, kv), p)) in arg
+                .chunks_exact_mut(W)
+                .zip(ks.chunks_exact_mut(W))
+                .zip(phi.chunks_exact(W))
+                .enumerate()
+            {
+                let mut xa = [0.0; W];
+                let mut ka = [0.0; W];
+                xa.copy_from_slice(p);
+                for (j, kj) in done.iter().enumerate() {
+                    let kj = &kj[r * W..(r + 1) * W];
+                    let (a, c) = (A[s][j], cs[j]);
+                    for q in 0..W {
+                        xa[q] += a * kj[q];
+                        ka[q] += c * kj[q];
+                    }
                 }
+                x.copy_from_slice(&xa);
+                kv.copy_from_slice(&ka);
             }
-            self.a[s].mul_interleaved::<W>(arg, ks, false);
-            if self.b_used[s] {
-                self.b[s].mul_interleaved::<W>(phi, ks, true);
-            }
-            for (kj, &cc) in done.iter().zip(&C[s]) {
-                let cc = cc * step.inv_h;
-                for (kv, kjv) in ks.iter_mut().zip(&kj[..len]) {
-                    *kv += cc * kjv;
+            if s == 0 && self.b_used[0] {
+                // stage 1: arg = φ₀, and b[0] holds J(t₀, y₀) + B_1
+                self.b[0].mul_interleaved::<W>(phi, ks, true);
+            } else {
+                self.a[s].mul_interleaved::<W>(arg, ks, true);
+                if self.b_used[s] {
+                    self.b[s].mul_interleaved::<W>(phi, ks, true);
                 }
             }
             if let Some(p) = param {
@@ -678,17 +703,19 @@ impl Work {
             }
         }
         let [c2, c3] = &mut self.cont;
-        for c in 0..W {
-            let at = (c0 + c) * n..(c0 + c + 1) * n;
-            let (c2, c3) = (&mut c2[at.clone()], &mut c3[at]);
-            for (i, (a, b)) in c2.iter_mut().zip(c3.iter_mut()).enumerate() {
-                let (mut x2, mut x3) = (0.0, 0.0);
-                for ((kj, &d2), &d3) in self.kk.iter().zip(&DENSE[0]).zip(&DENSE[1]) {
-                    x2 += d2 * kj[i * W + c];
-                    x3 += d3 * kj[i * W + c];
+        for i in 0..n {
+            let (mut x2, mut x3) = ([0.0; W], [0.0; W]);
+            for ((kj, &d2), &d3) in self.kk.iter().zip(&DENSE[0]).zip(&DENSE[1]) {
+                let kj = &kj[i * W..(i + 1) * W];
+                for q in 0..W {
+                    x2[q] += d2 * kj[q];
+                    x3[q] += d3 * kj[q];
                 }
-                *a = x2;
-                *b = x3;
+            }
+            for c in 0..W {
+                let at = (c0 + c) * n + i;
+                c2[at] = x2[c];
+                c3[at] = x3[c];
             }
         }
         err_sum
