@@ -245,29 +245,28 @@ impl BlockTridiagonalLu {
         }
     }
 
-    /// Solves for `rhs.len() / dim` right-hand sides stored one after the
-    /// other (`rhs.len()` a multiple of the dimension), four at a time: the
-    /// independent eliminations interleave (a single solve is a chain of
-    /// dependent small products). Each result is bit-identical to
-    /// [`Self::solve_in_place`] of that column.
-    pub(crate) fn solve_many_in_place(&self, rhs: &mut [f64]) {
-        let dim = self.structure().dim().unwrap_or(0);
-        if dim == 0 {
-            return;
-        }
+    /// Solves for `W` right-hand sides stored **interleaved**: entry `r` of
+    /// right-hand side `c` at `x[r W + c]` (`x.len()` is `W` times the
+    /// dimension). The inner loops run over the `W` right-hand sides with the
+    /// same coefficient, so they vectorise; each result is bit-identical to
+    /// [`Self::solve_in_place`] of that right-hand side (same operations in
+    /// the same order). When the last factorisation is the velocity-condensed
+    /// one, the right-hand sides go one at a time through `scratch` (length
+    /// the dimension) and the condensed solve.
+    pub(crate) fn solve_interleaved<const W: usize>(&self, x: &mut [f64], scratch: &mut [f64]) {
         if let (Some(c), true) = (&self.condensed, self.condensed_active) {
-            for one in rhs.chunks_exact_mut(dim) {
-                c.solve(one);
+            for k in 0..W {
+                for (r, s) in scratch.iter_mut().enumerate() {
+                    *s = x[r * W + k];
+                }
+                c.solve(scratch);
+                for (r, s) in scratch.iter().enumerate() {
+                    x[r * W + k] = *s;
+                }
             }
             return;
         }
-        let mut quads = rhs.chunks_exact_mut(4 * dim);
-        for q in &mut quads {
-            dispatch!(&self.inner, c => c.solve_many::<4>(q, dim))
-        }
-        for one in quads.into_remainder().chunks_exact_mut(dim) {
-            dispatch!(&self.inner, c => c.solve(one))
-        }
+        dispatch!(&self.inner, c => c.solve_interleaved::<W>(x))
     }
 }
 
@@ -433,15 +432,60 @@ fn mul_vec_sub<const B: usize>(y: &mut [f64; B], a: &Blk<B>, x: &[f64; B]) {
 }
 
 #[inline]
-fn prev_load<const B: usize>(x: &[f64], at: usize) -> [f64; B] {
-    load(&x[at..at + B])
-}
-
-#[inline]
 fn load<const B: usize>(x: &[f64]) -> [f64; B] {
     let mut a = [0.0; B];
     a.copy_from_slice(x);
     a
+}
+
+/// Block row `i` of `W` interleaved right-hand sides (`B` rows of `W`).
+#[inline]
+fn load_rows<const B: usize, const W: usize>(x: &[f64], i: usize) -> [[f64; W]; B] {
+    let mut a = [[0.0; W]; B];
+    for (r, row) in a.iter_mut().enumerate() {
+        let at = (i * B + r) * W;
+        row.copy_from_slice(&x[at..at + W]);
+    }
+    a
+}
+
+#[inline]
+fn store_rows<const B: usize, const W: usize>(x: &mut [f64], i: usize, a: &[[f64; W]; B]) {
+    for (r, row) in a.iter().enumerate() {
+        let at = (i * B + r) * W;
+        x[at..at + W].copy_from_slice(row);
+    }
+}
+
+/// `A X` for `W` interleaved columns, summed as [`mul_vec`] sums.
+#[inline]
+fn mul_rows<const B: usize, const W: usize>(a: &Blk<B>, x: &[[f64; W]; B]) -> [[f64; W]; B] {
+    let mut y = [[0.0; W]; B];
+    for i in 0..B {
+        for j in 0..B {
+            let f = a[i][j];
+            for c in 0..W {
+                y[i][c] += f * x[j][c];
+            }
+        }
+    }
+    y
+}
+
+/// `Y ← Y − A X` for `W` interleaved columns, as [`mul_vec_sub`] (the
+/// product summed first, then subtracted).
+#[inline]
+fn mul_rows_sub<const B: usize, const W: usize>(
+    y: &mut [[f64; W]; B],
+    a: &Blk<B>,
+    x: &[[f64; W]; B],
+) {
+    let s = mul_rows(a, x);
+    for i in 0..B {
+        for c in 0..W {
+            y[i][c] -= s[i][c];
+        }
+    }
 }
 
 impl<const B: usize> Core<B> {
@@ -544,54 +588,42 @@ impl<const B: usize> Core<B> {
         scale.is_finite() && growth.is_finite() && growth <= GROWTH_LIMIT * scale
     }
 
-    /// [`Self::solve`] of `C` right-hand sides of length `dim` stored one
-    /// after the other in `x`, interleaved block row by block row (the same
-    /// operations in the same order per column).
-    fn solve_many<const C: usize>(&self, x: &mut [f64], dim: usize) {
+    /// [`Self::solve`] of `W` right-hand sides stored interleaved
+    /// (`x[r W + c]`), with the same operations in the same order per
+    /// right-hand side.
+    fn solve_interleaved<const W: usize>(&self, x: &mut [f64]) {
         let m = self.pinv.len();
-        let mut xb = [[0.0; B]; C];
+        let mut xb = [[0.0; W]; B];
         if self.cyclic {
-            for (c, xb) in xb.iter_mut().enumerate() {
-                *xb = load(&x[c * dim + m * B..c * dim + (m + 1) * B]);
-            }
+            xb = load_rows::<B, W>(x, m);
         }
-        let mut prev = [[0.0; B]; C];
+        let mut prev = [[0.0; W]; B];
         for i in 0..m {
-            for c in 0..C {
-                let chunk = &mut x[c * dim + i * B..c * dim + (i + 1) * B];
-                let mut y = mul_vec(&self.pinv[i], &load(chunk));
-                if i > 0 {
-                    mul_vec_sub(&mut y, &self.q[i], &prev[c]);
-                }
-                chunk.copy_from_slice(&y);
-                prev[c] = y;
+            let mut y = mul_rows(&self.pinv[i], &load_rows::<B, W>(x, i));
+            if i > 0 {
+                mul_rows_sub(&mut y, &self.q[i], &prev);
             }
+            store_rows(x, i, &y);
+            prev = y;
         }
         if self.cyclic {
             for i in 0..m {
-                for c in 0..C {
-                    mul_vec_sub(&mut xb[c], &self.g[i], &prev_load::<B>(x, c * dim + i * B));
-                }
+                mul_rows_sub(&mut xb, &self.g[i], &load_rows::<B, W>(x, i));
             }
-            for (c, xb) in xb.iter_mut().enumerate() {
-                *xb = mul_vec(&self.sinv, xb);
-                x[c * dim + m * B..c * dim + (m + 1) * B].copy_from_slice(xb);
-            }
+            xb = mul_rows(&self.sinv, &xb);
+            store_rows(x, m, &xb);
         }
-        let mut next = [[0.0; B]; C];
+        let mut next = [[0.0; W]; B];
         for i in (0..m).rev() {
-            for c in 0..C {
-                let chunk = &mut x[c * dim + i * B..c * dim + (i + 1) * B];
-                let mut xi = load(chunk);
-                if i + 1 < m {
-                    mul_vec_sub(&mut xi, &self.w[i], &next[c]);
-                }
-                if self.cyclic {
-                    mul_vec_sub(&mut xi, &self.v[i], &xb[c]);
-                }
-                chunk.copy_from_slice(&xi);
-                next[c] = xi;
+            let mut xi = load_rows::<B, W>(x, i);
+            if i + 1 < m {
+                mul_rows_sub(&mut xi, &self.w[i], &next);
             }
+            if self.cyclic {
+                mul_rows_sub(&mut xi, &self.v[i], &xb);
+            }
+            store_rows(x, i, &xi);
+            next = xi;
         }
     }
 
@@ -707,22 +739,29 @@ mod tests {
     }
 
     #[test]
-    fn many_right_hand_sides_are_bit_identical_to_single_solves() {
+    fn interleaved_right_hand_sides_are_bit_identical_to_single_solves() {
         for b in 1..=4 {
             for (n, cyclic) in [(1, false), (5, false), (3, true), (7, true)] {
-                let a = random(b, n, cyclic, 7 + b as u64);
+                let a = random(b, n, cyclic, 17 + b as u64);
                 let mut lu = BlockTridiagonalLu::new(a.structure()).expect("structure");
                 lu.factor_shifted(6.0, &a).expect("regular");
                 let dim = b * n;
-                let mut seed = 99u64;
-                // 4 + 4 + 3 columns: two interleaved quadruples and single solves
-                let many: Vec<f64> = (0..11 * dim).map(|_| lcg(&mut seed)).collect();
-                let mut batched = many.clone();
-                lu.solve_many_in_place(&mut batched);
-                for (col, got) in many.chunks_exact(dim).zip(batched.chunks_exact(dim)) {
-                    let mut x = col.to_vec();
-                    lu.solve(&mut x).expect("length");
-                    assert_eq!(x, got, "b = {b}, n = {n}, cyclic = {cyclic}");
+                let mut seed = 5u64;
+                let cols: Vec<Vec<f64>> = (0..8)
+                    .map(|_| (0..dim).map(|_| lcg(&mut seed)).collect())
+                    .collect();
+                let mut x = vec![0.0; 8 * dim];
+                for (c, col) in cols.iter().enumerate() {
+                    for (r, v) in col.iter().enumerate() {
+                        x[r * 8 + c] = *v;
+                    }
+                }
+                lu.solve_interleaved::<8>(&mut x, &mut vec![0.0; dim]);
+                for (c, col) in cols.iter().enumerate() {
+                    let mut one = col.clone();
+                    lu.solve(&mut one).expect("length");
+                    let got: Vec<f64> = (0..dim).map(|r| x[r * 8 + c]).collect();
+                    assert_eq!(one, got, "b = {b}, n = {n}, cyclic = {cyclic}, column {c}");
                 }
             }
         }
@@ -849,7 +888,7 @@ mod tests {
     }
 
     #[test]
-    fn condensed_many_right_hand_sides_are_bit_identical_to_single_solves() {
+    fn condensed_interleaved_right_hand_sides_are_bit_identical_to_single_solves() {
         for (b, n, cyclic) in [(2, 5, false), (3, 7, true), (3, 4, false)] {
             let a = random_chain(b, n, cyclic, 5);
             let mut lu = BlockTridiagonalLu::new(a.structure()).expect("structure");
@@ -857,13 +896,21 @@ mod tests {
             assert!(lu.is_condensed());
             let dim = b * n;
             let mut seed = 9u64;
-            let many: Vec<f64> = (0..9 * dim).map(|_| lcg(&mut seed)).collect();
-            let mut batched = many.clone();
-            lu.solve_many_in_place(&mut batched);
-            for (col, got) in many.chunks_exact(dim).zip(batched.chunks_exact(dim)) {
-                let mut x = col.to_vec();
-                lu.solve(&mut x).expect("length");
-                assert_eq!(x, got);
+            let cols: Vec<Vec<f64>> = (0..8)
+                .map(|_| (0..dim).map(|_| lcg(&mut seed)).collect())
+                .collect();
+            let mut x = vec![0.0; 8 * dim];
+            for (c, col) in cols.iter().enumerate() {
+                for (r, v) in col.iter().enumerate() {
+                    x[r * 8 + c] = *v;
+                }
+            }
+            lu.solve_interleaved::<8>(&mut x, &mut vec![0.0; dim]);
+            for (c, col) in cols.iter().enumerate() {
+                let mut one = col.clone();
+                lu.solve(&mut one).expect("length");
+                let got: Vec<f64> = (0..dim).map(|r| x[r * 8 + c]).collect();
+                assert_eq!(one, got, "b = {b}, n = {n}, cyclic = {cyclic}, column {c}");
             }
         }
     }
