@@ -10,7 +10,11 @@
 //! The banded path ([`DelassusForm::Banded`], the default for rings) never
 //! forms `G` and costs `O(N)` per step; the dense path (`W⁻¹Hᵀ` and `G`
 //! formed, `O(N²)` per step plus `O(N³)` per Newton iteration) runs beside it
-//! at `N = 30, 300` for reference, all in one run.
+//! at `N = 30, 300` for reference, all in one run. Every 1-ND banded case
+//! also runs with the front walk of the one-step solver off
+//! ([`MoreauJeanSettings::front_walk`]`(false)`: the plain primal–dual
+//! active set), the baseline of the same run. Cost is the CPU time of the
+//! thread (`/proc/self/schedstat`), wall time beside it.
 //!
 //! ```text
 //! cargo run --release --example nonsmooth_cost [-- --quick]
@@ -58,29 +62,34 @@ fn run() -> support::Result<()> {
     else {
         return Ok(());
     };
-    // (N, ND, path, steps)
-    let cases: &[(usize, usize, DelassusForm, usize)] = if cli.quick {
+    // (N, ND, path, steps, front walk)
+    let cases: &[(usize, usize, DelassusForm, usize, bool)] = if cli.quick {
         &[
-            (30, 1, DelassusForm::Banded, 2000),
-            (30, 1, DelassusForm::Dense, 2000),
-            (300, 1, DelassusForm::Banded, 400),
-            (300, 10, DelassusForm::Banded, 400),
+            (30, 1, DelassusForm::Banded, 2000, false),
+            (30, 1, DelassusForm::Banded, 2000, true),
+            (30, 1, DelassusForm::Dense, 2000, true),
+            (300, 1, DelassusForm::Banded, 400, false),
+            (300, 1, DelassusForm::Banded, 400, true),
+            (300, 10, DelassusForm::Banded, 400, true),
         ]
     } else {
         &[
-            (30, 1, DelassusForm::Banded, 2000),
-            (30, 1, DelassusForm::Dense, 2000),
-            (300, 1, DelassusForm::Banded, 2000),
-            (300, 1, DelassusForm::Dense, 200),
-            (3000, 1, DelassusForm::Banded, 2000),
-            (300, 10, DelassusForm::Banded, 2000),
-            (3000, 100, DelassusForm::Banded, 2000),
+            (30, 1, DelassusForm::Banded, 2000, false),
+            (30, 1, DelassusForm::Banded, 2000, true),
+            (30, 1, DelassusForm::Dense, 2000, true),
+            (300, 1, DelassusForm::Banded, 2000, false),
+            (300, 1, DelassusForm::Banded, 2000, true),
+            (300, 1, DelassusForm::Dense, 200, true),
+            (3000, 1, DelassusForm::Banded, 2000, false),
+            (3000, 1, DelassusForm::Banded, 2000, true),
+            (300, 10, DelassusForm::Banded, 2000, true),
+            (3000, 100, DelassusForm::Banded, 2000, true),
         ]
     };
     let h = 5e-3;
     let mut rows = Vec::new();
-    for &(n, nd, form, steps) in cases {
-        eprintln!("N = {n}, {nd} ND, {form:?}, {steps} steps ...");
+    for &(n, nd, form, steps, walk) in cases {
+        eprintln!("N = {n}, {nd} ND, {form:?}, {steps} steps, front walk {walk} ...");
         let sys = ring(n, nd)?;
         let clock = Instant::now();
         // where a long stuck cluster of the 1-ND wave breaks inside a step
@@ -90,17 +99,21 @@ fn run() -> support::Result<()> {
         let settings = MoreauJeanSettings::new(h)?
             .record_every(1000)
             .max_iterations(2 * n + 100, 20)
-            .delassus(form);
+            .delassus(form)
+            .front_walk(walk);
         let mut mj = MoreauJean::new(&sys, settings)?;
         let setup = clock.elapsed().as_secs_f64();
         let clock = Instant::now();
+        let cpu0 = cpu_s();
         let run = mj.run(&vec![0.0; n], &vec![0.0; n], (0.0, steps as f64 * h))?;
         let wall = clock.elapsed().as_secs_f64();
+        let cpu = cpu_s() - cpu0;
         let st = run.stats();
         let per_step = wall / st.steps as f64;
         let stuck = (0..n).map(|j| run.stick_time(j)).sum::<f64>() / (n as f64 * steps as f64 * h);
         println!(
-            "N = {n:>4} {nd:>3} ND {form:<6?}: set-up {setup:.3} s, {:.1} µs per step ({:.2} iterations, {:.2} Newton steps per step, at most {} iterations, {} fallback steps, {} sweeps, stick fraction {stuck:.2}), {:.3} µs per step and blade, {:.3} µs per Newton step and blade",
+            "N = {n:>4} {nd:>3} ND {form:<6?} walk {walk:<5}: {:.3} µs CPU per step and blade, set-up {setup:.3} s, {:.1} µs per step ({:.2} iterations, {:.2} Newton steps per step, at most {} iterations, {} fallback steps, {} sweeps, stick fraction {stuck:.2}), {:.3} µs per step and blade, {:.3} µs per Newton step and blade",
+            1e6 * cpu / st.steps as f64 / n as f64,
             1e6 * per_step,
             st.iterations as f64 / st.steps as f64,
             st.newton as f64 / st.steps as f64,
@@ -116,6 +129,8 @@ fn run() -> support::Result<()> {
             "iterations_per_step": st.iterations as f64 / st.steps as f64,
             "max_iterations": st.max_iterations,
             "form": format!("{form:?}"),
+            "front_walk": walk,
+            "cpu_us_per_step_and_blade": 1e6 * cpu / st.steps as f64 / n as f64,
             "us_per_step": 1e6 * per_step,
             "us_per_step_and_blade": 1e6 * per_step / n as f64,
             "us_per_newton_and_blade": 1e6 * wall / st.newton as f64 / n as f64,
@@ -125,6 +140,15 @@ fn run() -> support::Result<()> {
     }
     println!("{}", serde_json::json!({ "h": h, "sizes": rows }));
     Ok(())
+}
+
+/// CPU time of this thread (the process is single-threaded), from
+/// `/proc/self/schedstat`; NaN where unavailable.
+fn cpu_s() -> f64 {
+    std::fs::read_to_string("/proc/self/schedstat")
+        .ok()
+        .and_then(|s| s.split_whitespace().next()?.parse::<f64>().ok())
+        .map_or(f64::NAN, |ns| ns * 1e-9)
 }
 
 fn main() {

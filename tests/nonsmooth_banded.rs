@@ -138,3 +138,66 @@ fn ring_of_three_thousand_blades_runs_without_fallback() {
     assert_eq!(st.fallbacks, 0);
     assert!(st.max_residual <= 1e-10);
 }
+
+/// Issue 13, iteration growth: from rest, the 1-ND ring's stuck stretches
+/// break, the active-set rule releases every contact whose stuck impulse
+/// exceeds its box, and the plain primal–dual active set contracts each
+/// over-released stretch by one contact per iteration and front (32
+/// iterations in one step at `N = 300` here; 276 at `N = 3000` in
+/// `examples/nonsmooth_cost.rs`). With the front walk the most iterations
+/// in a step must stay ≤ 10 for `N = 30` and for `N = 300`, whose stretches
+/// are ten times longer. Oracle: the one-step problem has a unique solution here
+/// (Coulomb–Stribeck without a kinetic drop, MJ-8 holds), so the plain
+/// active set — a different iteration — must give the same trajectory and
+/// modes; and the plain run must really need many iterations at `N = 300`
+/// (the test exercises the front motion).
+#[test]
+fn front_walk_bounds_the_iterations_of_long_slip_fronts() {
+    let h = 5e-3;
+    let steps = 100;
+    // ten times the bench's amplitude: the long slip stretches form within 100 steps
+    let amp = 10.0;
+    let mut most = Vec::new();
+    for n in [30usize, 300] {
+        let sys = ring(n, amp);
+        let mut runs = Vec::new();
+        for walk in [false, true] {
+            let s = MoreauJeanSettings::new(h)
+                .unwrap()
+                .delassus(DelassusForm::Banded)
+                .max_iterations(2 * n + 100, 20)
+                .front_walk(walk);
+            let mut mj = MoreauJean::new(&sys, s).unwrap();
+            assert!(mj.uniqueness().unique() && !mj.uniqueness().kinetic_drop);
+            runs.push(
+                mj.run(&vec![0.0; n], &vec![0.0; n], (0.0, steps as f64 * h))
+                    .unwrap(),
+            );
+        }
+        let (plain, walk) = (&runs[0], &runs[1]);
+        eprintln!(
+            "N = {n}: most iterations in a step {} plain, {} with the front walk; iterations per step {:.2} plain, {:.2} walk",
+            plain.stats().max_iterations,
+            walk.stats().max_iterations,
+            plain.stats().iterations as f64 / steps as f64,
+            walk.stats().iterations as f64 / steps as f64,
+        );
+        assert_eq!(walk.stats().fallbacks, 0);
+        assert!(walk.stats().max_residual <= 1e-10);
+        let (mut dq, mut flips) = (0.0f64, 0);
+        for k in 0..plain.len() {
+            for i in 0..n {
+                dq = dq.max((plain.q(k)[i] - walk.q(k)[i]).abs());
+                dq = dq.max((plain.v(k)[i] - walk.v(k)[i]).abs());
+                flips += usize::from(plain.stuck(k, i) != walk.stuck(k, i));
+            }
+        }
+        assert!(dq < 1e-9, "N = {n}: the two iterations differ by {dq:e}");
+        assert_eq!(flips, 0, "N = {n}: stick flags differ");
+        most.push((plain.stats().max_iterations, walk.stats().max_iterations));
+    }
+    assert!(most[1].0 > 20, "plain active set at N = 300: {:?}", most[1]);
+    for &(_, w) in &most {
+        assert!(w <= 10, "front walk: {most:?}");
+    }
+}

@@ -69,7 +69,9 @@
 //! # One-step solver
 //!
 //! Primal–dual active set with Newton inner iterations, warm-started from the
-//! previous step, projected Gauss–Seidel as fallback, every loop capped
+//! previous step, a front walk that moves a stick front through a slipping
+//! stretch in one iteration ([`MoreauJeanSettings::front_walk`]),
+//! projected Gauss–Seidel as fallback, every loop capped
 //! ([`relay`](self::solve_relay) docs; per-step [`OneStepReport`]). The
 //! residual (MJ-7) is the largest violation of (MJ-6) in impulse units
 //! divided by `max_j h N_j f_s,j`. On chains and rings `G` is applied in

@@ -45,6 +45,7 @@ pub struct MoreauJeanSettings {
     record_every: usize,
     allow_non_unique: bool,
     delassus: DelassusForm,
+    front_walk: bool,
 }
 
 impl MoreauJeanSettings {
@@ -64,6 +65,7 @@ impl MoreauJeanSettings {
             record_every: 1,
             allow_non_unique: false,
             delassus: DelassusForm::Auto,
+            front_walk: true,
         })
     }
     /// The θ of (MJ-1), `½ ≤ θ ≤ 1` (`θ < ½` is unstable on the smooth part).
@@ -125,6 +127,30 @@ impl MoreauJeanSettings {
             allow_non_unique: true,
             ..self
         }
+    }
+    /// Whether the one-step solver moves a stick front by a front walk
+    /// (default `true`; module docs, "One-step solver"): a slipping contact
+    /// that the active-set rule re-sticks takes its slipping neighbours
+    /// with it as far as its velocity deficit reaches. `false` gives the
+    /// plain primal–dual active set, which moves such a front by one
+    /// contact per iteration.
+    ///
+    /// ```
+    /// use stickslip::nonsmooth::MoreauJeanSettings;
+    /// let plain = MoreauJeanSettings::new(1e-3)?.front_walk(false);
+    /// assert!(!plain.front_walk_enabled());
+    /// assert!(MoreauJeanSettings::new(1e-3)?.front_walk_enabled());
+    /// # Ok::<(), stickslip::Error>(())
+    /// ```
+    pub fn front_walk(self, enabled: bool) -> Self {
+        Self {
+            front_walk: enabled,
+            ..self
+        }
+    }
+    /// Whether front walks are on ([`Self::front_walk`]).
+    pub fn front_walk_enabled(&self) -> bool {
+        self.front_walk
     }
     /// How the Delassus operator is held ([`DelassusForm`]; default `Auto`).
     pub fn delassus(self, form: DelassusForm) -> Self {
@@ -215,9 +241,9 @@ impl Uniqueness {
 /// [`DelassusForm`]): `W` factored block-tridiagonally, `G` never formed, a
 /// step costs `O(N)` per Newton iteration (saddle-point system MJ-9); the
 /// number of iterations per step is bounded independently of `N` where
-/// contacts switch independently, and grows with the cluster length where a
-/// long stuck cluster breaks inside one step (the break moves by about one
-/// contact per iteration).
+/// contacts switch independently; where a long stuck cluster breaks inside
+/// one step the front walk ([`MoreauJeanSettings::front_walk`]) keeps it
+/// small (at most 9 in a step of the 3000-blade 1-ND ring, 276 without).
 ///
 /// Contacts must be plain set-valued contacts (no tangential stiffness);
 /// surface velocities (belts) are allowed. See the [module docs](super) for
@@ -689,6 +715,7 @@ impl<L: SetValuedLaw, E: Excitation> MoreauJean<'_, L, E> {
             active_set: s.active_set,
             newton: s.newton,
             sweeps: s.sweeps,
+            front_walk: s.front_walk,
         };
         let rep = match &mut self.form {
             Form::Dense { del, .. } => self.solver.solve(

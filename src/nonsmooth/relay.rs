@@ -42,12 +42,29 @@
 //! if that fails the step reports non-convergence (Siconos issue 214: never
 //! 100 000 sweeps on a contact at rest).
 //!
-//! Where the contacts switch independently (their stick clusters short),
-//! the iteration count per step does not depend on the number of contacts;
-//! where a long stuck cluster breaks inside one step, each iteration moves
-//! the break by about one contact (the load of a released contact passes to
-//! its neighbours), so the count grows with the cluster length
-//! (`docs/performance.md`).
+//! # Front walk
+//!
+//! Where a long stuck stretch breaks inside one step, the first mode update
+//! releases every contact whose stuck impulse exceeds its box — more than
+//! the solution releases — and the plain active-set rule then re-sticks
+//! only the contact at each edge of an over-released stretch per iteration
+//! (only there does the velocity reverse: inside, the impulses sit at the
+//! bound and the velocities are the small free ones), so the iteration
+//! count grows with the stretch length (276 iterations in one step of the
+//! 3000-blade ring, `docs/performance.md`). The front walk moves such a
+//! front in one iteration: for `G` the second-difference operator of a
+//! chain of unit bodies, a stuck stretch whose impulse profile meets the
+//! bound with slope `D` at the re-stuck edge contact `e` (its velocity
+//! deficit, `D = −σ_e u_e / G_ee`) continues into the slipping stretch, its
+//! slope falling by `σ u_j / G_jj` per contact (`(G P)_j = u_free,j` on a
+//! stuck contact), until it reaches zero. So every re-stuck contact re-sticks
+//! its neighbours along the contact index that slip in the same direction
+//! while `D − Σ σ u_j / G_jj > 0`. The walk only proposes modes: the Newton
+//! step of the new mode set and the next mode update check them against the
+//! full `G`, and after [`FRONT_WALK_ITERATIONS`] iterations the plain rule
+//! continues alone (no cycling through the walk). Measured with
+//! `examples/nonsmooth_cost.rs`: the most iterations in a step of the
+//! 3000-blade 1-ND ring fall from 276 to 9 (`docs/performance.md`).
 
 use nalgebra::DMatrix;
 
@@ -65,7 +82,15 @@ pub(crate) struct Caps {
     pub(crate) active_set: usize,
     pub(crate) newton: usize,
     pub(crate) sweeps: usize,
+    /// Front walks (module docs) in the first [`FRONT_WALK_ITERATIONS`]
+    /// iterations.
+    pub(crate) front_walk: bool,
 }
+
+/// Iterations of a solve in which re-stuck contacts start a front walk;
+/// later iterations are the plain primal–dual active set, so a walk that
+/// proposes wrong modes cannot make the iteration cycle.
+pub(crate) const FRONT_WALK_ITERATIONS: usize = 12;
 
 /// What one solve did.
 ///
@@ -180,6 +205,11 @@ pub(crate) struct RelaySolver {
     u: Vec<f64>,
     p_save: Vec<f64>,
     mode_save: Vec<i8>,
+    /// Contacts the active-set rule re-stuck in this iteration (their
+    /// velocity reversed) and their slip directions: the seeds of the
+    /// front walk.
+    seeds: Vec<usize>,
+    seed_sign: Vec<i8>,
 }
 
 impl RelaySolver {
@@ -193,6 +223,8 @@ impl RelaySolver {
             u: vec![0.0; m],
             p_save: vec![0.0; m],
             mode_save: vec![STICK; m],
+            seeds: Vec::with_capacity(m),
+            seed_sign: Vec::with_capacity(m),
         }
     }
 
@@ -221,6 +253,45 @@ impl RelaySolver {
             worst = worst.max(if w.is_nan() { f64::INFINITY } else { w });
         }
         worst
+    }
+
+    /// The front walk (module docs): every slipping contact `e` that the
+    /// active-set rule just re-stuck because its velocity reversed carries
+    /// a deficit `D = −σ_e u_e / G_ee` (impulse units); walking from `e`
+    /// along the contact index in both directions through contacts that
+    /// slip in the same direction `σ_e`, each is re-stuck while
+    /// `D − σ_e u_j / G_jj > 0`, subtracting its own slip. On a chain of
+    /// unit bodies (`G` the second-difference operator) this is where a
+    /// stuck cluster whose impulse profile meets the bound with slope `D`
+    /// ends when the slip velocities `σ u_j` bend it back (the slope
+    /// falls by `σ u_j / G_jj` per contact): the front moves as far as
+    /// the deficit carries it instead of one contact per iteration. Only
+    /// modes change; every walk stops at the first contact not slipping in
+    /// `σ_e`, so all walks together touch each contact at most twice.
+    fn front_walk<D: Delassus>(&mut self, g: &D, mode: &mut [i8]) {
+        let m = self.m;
+        for si in 0..self.seeds.len() {
+            let e = self.seeds[si];
+            let s = self.seed_sign[si];
+            if s == 0 {
+                continue;
+            }
+            let sf = f64::from(s);
+            let deficit = -sf * self.u[e] / g.diag(e);
+            for dir in [1usize, m - 1] {
+                let mut d = deficit;
+                let mut j = (e + dir) % m;
+                while j != e && mode[j] == s {
+                    let slip = sf * self.u[j] / g.diag(j);
+                    if !(d - slip > 0.0) {
+                        break;
+                    }
+                    d -= slip;
+                    mode[j] = STICK;
+                    j = (j + dir) % m;
+                }
+            }
+        }
     }
 
     /// Solves the one-step problem; `p`, `mode` carry the warm start in and
@@ -291,6 +362,8 @@ impl RelaySolver {
             }
             // mode update from this iterate: every violated contact at once
             let mut changed = false;
+            self.seeds.clear();
+            self.seed_sign.clear();
             for i in 0..m {
                 let box_i = b[i] * laws[i].static_coefficient();
                 if mode[i] == STICK {
@@ -299,12 +372,18 @@ impl RelaySolver {
                         changed = true;
                     }
                 } else {
+                    let mode_before = mode[i];
                     let s = f64::from(mode[i]);
                     if s * self.u[i] < -caps.tol * scale * g.diag(i) {
                         mode[i] = STICK;
                         changed = true;
+                        self.seeds.push(i);
+                        self.seed_sign.push(mode_before);
                     }
                 }
+            }
+            if changed && caps.front_walk && evals <= FRONT_WALK_ITERATIONS {
+                self.front_walk(g, mode);
             }
             if changed {
                 sets += 1;
@@ -521,6 +600,7 @@ pub fn solve_relay(
         active_set: 4 * m + 20,
         newton: 4,
         sweeps: 10_000,
+        front_walk: true,
     };
     let mut op = DenseDelassus::new(g.clone());
     let rep = RelaySolver::new(m).solve(
