@@ -283,10 +283,12 @@ impl RelaySolver {
                 let mut j = (e + dir) % m;
                 while j != e && mode[j] == s {
                     let slip = sf * self.u[j] / g.diag(j);
-                    if !(d - slip > 0.0) {
+                    let rest = d - slip;
+                    // NaN (a non-finite velocity) ends the walk too
+                    if rest.is_nan() || rest <= 0.0 {
                         break;
                     }
-                    d -= slip;
+                    d = rest;
                     mode[j] = STICK;
                     j = (j + dir) % m;
                 }
