@@ -194,3 +194,35 @@ fn rodas4_steps_exactly_onto_every_pulse_edge_of_b30() -> Result<()> {
     assert_eq!(kinks, 47);
     Ok(())
 }
+
+#[test]
+fn block_jacobians_equal_the_dense_ones_for_open_and_cyclic_chains() -> Result<()> {
+    // the direct block writer against the dense Jacobian (written through the
+    // generic entry sink): bit-equal, with linear coupling, 2 and 3 states per body
+    fn check<S: OdeJacobian>(sys: &S) {
+        let n = sys.dim();
+        let y: Vec<f64> = (0..n).map(|k| 0.01 * ((k * 7 % 11) as f64 - 5.0)).collect();
+        let mut blocks =
+            BlockTridiagonal::with_structure(sys.jacobian_structure()).expect("blocks");
+        assert!(sys.block_jacobian(0.3, &y, &mut blocks));
+        let mut dense = DMatrix::zeros(n, n);
+        sys.jacobian(0.3, &y, &mut dense);
+        assert_eq!(blocks.to_dense(), dense);
+    }
+    let p = ChainParams {
+        damping: 0.02,
+        normal_load: 0.7,
+        coupling: 0.3,
+    };
+    let lugre = LuGre::new(Stribeck::new(0.4, 0.3, 0.01, 2.0)?, 1e4, 100.0, 0.5)?;
+    let atan = Arctangent::new(Stribeck::coulomb(0.3)?, 100.0)?;
+    for n in [2, 3, 5] {
+        check(&Chain::open(n, lugre, Zero, p)?);
+        check(&Chain::open(n, atan, Zero, p)?);
+        if n >= 3 {
+            check(&Chain::cyclic(n, lugre, Zero, p)?);
+            check(&Chain::cyclic(n, atan, Zero, p)?);
+        }
+    }
+    Ok(())
+}

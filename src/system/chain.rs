@@ -159,6 +159,53 @@ impl<L: FrictionLaw> Kernel<'_, L> {
         }
     }
 
+    /// [`Self::jacobian`] into the block store with the block offsets written
+    /// out (no index search per entry): the same entries, added in the same
+    /// order, so the same bits. `jac` has this chain's block structure.
+    fn jacobian_blocks(&self, y: &[f64], jac: &mut BlockTridiagonal) {
+        let s = self.stride;
+        let s2 = s * s;
+        jac.fill_zero();
+        let [diag, upper, lower] = jac.parts_mut();
+        for (i, &w) in self.omega.iter().enumerate() {
+            let d = &mut diag[s2 * i..s2 * (i + 1)];
+            d[1] += 1.0;
+            d[s] += -w * w;
+            d[s + 1] += -2.0 * self.damping * w;
+        }
+        for (j, law) in self.laws.iter().enumerate() {
+            let (a, b) = self.ends(j);
+            let p = law.partials(&self.contact(j, y));
+            let (n, k) = (self.loads[j], self.coupling[j]);
+            // row v_a: columns of body b in block (a, b) = upper(a), of body a
+            // (and z_j) in diag(a); row v_b: body b in diag(b), body a (and
+            // z_j) in block (b, a) = lower(b)
+            for (sign, row_blk, b_in_upper) in [(1.0, a, true), (-1.0, b, false)] {
+                let at = s2 * row_blk + s;
+                // (block holding body b's columns, block holding body a's)
+                let (blk_b, blk_a): (&mut [f64], &mut [f64]) = if b_in_upper {
+                    (&mut *upper, &mut *diag)
+                } else {
+                    (&mut *diag, &mut *lower)
+                };
+                blk_b[at + 1] += sign * n * p.df_dv;
+                blk_a[at + 1] += -(sign * n * p.df_dv);
+                blk_b[at] += sign * k;
+                blk_a[at] += -(sign * k);
+                if s == 3 {
+                    // z_j is a component of body a
+                    blk_a[at + 2] += sign * n * p.df_dz;
+                }
+            }
+            if s == 3 {
+                let at = s2 * a + 2 * s;
+                upper[at + 1] += p.dzdot_dv;
+                diag[at + 1] += -p.dzdot_dv;
+                diag[at + 2] += p.dzdot_dz;
+            }
+        }
+    }
+
     /// Block-tridiagonal structure, one block per body (cyclic chains of
     /// fewer than 3 bodies are reported dense: their corner blocks coincide
     /// with the off-diagonal ones).
@@ -286,7 +333,7 @@ macro_rules! chain_impls {
                 if jac.structure() != self.jacobian_structure() || y.len() != self.dim() {
                     return false;
                 }
-                self.kernel().jacobian(y, jac);
+                self.kernel().jacobian_blocks(y, jac);
                 true
             }
         }
