@@ -104,6 +104,19 @@ fn kernel(c: &mut Criterion) {
             lu.solve(&mut x)
         })
     });
+    // the 3 × 3 block elimination of the same matrix (velocity condensation off)
+    let mut block_lu = BlockTridiagonalLu::new(blocks.structure()).expect("lu");
+    block_lu.set_condensation(false);
+    g.bench_function("block_factor_uncondensed", |b| {
+        b.iter(|| block_lu.factor_shifted(black_box(shift), &blocks))
+    });
+    block_lu.factor_shifted(shift, &blocks).expect("regular");
+    g.bench_function("block_solve_uncondensed", |b| {
+        b.iter(|| {
+            x.copy_from_slice(&dy);
+            block_lu.solve(&mut x)
+        })
+    });
     // nalgebra's dense LU of the same matrix, for scale
     let m = DMatrix::from_fn(90, 90, |i, j| if i == j { shift } else { 0.0 }) - blocks.to_dense();
     g.bench_function("dense_factor_nalgebra", |b| {
