@@ -378,7 +378,11 @@ struct VanDerPolDamping(f64);
 impl LocalNonlinearity for VanDerPolDamping {
     fn force(&self, u: f64, v: f64) -> (f64, f64, f64) {
         let mu = self.0;
-        (-mu * (1.0 - u * u) * v, 2.0 * mu * u * v, -mu * (1.0 - u * u))
+        (
+            -mu * (1.0 - u * u) * v,
+            2.0 * mu * u * v,
+            -mu * (1.0 - u * u),
+        )
     }
 }
 
@@ -599,7 +603,8 @@ fn neimark_sacker_by_hill_matches_shooting_on_the_forced_van_der_pol() -> Result
             if h >= 10 {
                 let mu = hb.floquet_multipliers(x, *w)?;
                 assert!(
-                    mu.iter().all(|m| (m.norm() - 1.0).abs() < 1e-8 && m.im.abs() > 1e-2),
+                    mu.iter()
+                        .all(|m| (m.norm() - 1.0).abs() < 1e-8 && m.im.abs() > 1e-2),
                     "H = {h}, Ω = {w}: {mu:?}"
                 );
             }
@@ -621,7 +626,10 @@ fn neimark_sacker_by_hill_matches_shooting_on_the_forced_van_der_pol() -> Result
     }
     // measured: 1.7e-8 (H = 3), then 6.4e-13 … 6.9e-13 (H = 5 … 15), the
     // precision of the shooting reference (μ = 0.1: a nearly harmonic orbit)
-    assert!(errors[0] < 1e-6 && errors[0] > 10.0 * errors[1], "{errors:?}");
+    assert!(
+        errors[0] < 1e-6 && errors[0] > 10.0 * errors[1],
+        "{errors:?}"
+    );
     assert!(errors[1..].iter().all(|e| *e < 1e-11), "{errors:?}");
     Ok(())
 }

@@ -77,6 +77,9 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
                 reason: "perturbations of other nodal diameters are not in the sector's unknowns",
             });
         }
+        if self.has_dlft() {
+            return Err(dlft_unsupported());
+        }
         let nu = self.unknowns();
         super::dense_check(2 * nu, "Hill's companion matrix this large")?;
         let n = self.n;
@@ -322,6 +325,19 @@ pub(super) struct HillState {
     /// `(X, (Ω, forcing scale, load scale, elements, reduced), multipliers)`.
     #[allow(clippy::type_complexity)]
     pub(super) cache: Option<(Vec<f64>, (f64, f64, f64, usize, bool), Vec<Complex<f64>>)>,
+}
+
+/// Why Hill's method is refused with a DLFT (rigid-stick, set-valued)
+/// contact; the argument is in `docs/frequency-domain.md`, sec. 6.
+pub(super) fn dlft_unsupported() -> Error {
+    Error::Unsupported {
+        what: "Hill stability with a DLFT (rigid-stick, set-valued) contact",
+        reason: "an orbit with a stick phase has an exact zero Floquet multiplier (the saltation \
+                 at stick onset removes the velocity direction) and every slip reversal adds a \
+                 force impulse to the perturbation: neither has a finite Hill exponent; use \
+                 periodic shooting of the event-driven system (saltation matrices) or a Jenkins \
+                 contact with its tangential stiffness",
+    }
 }
 
 /// `sign(Π f) · exp(mean ln|f|)` of factors whose product is real (`1` for none).

@@ -76,7 +76,9 @@
 //! with `ε` by less than the truncation error (`docs/frequency-domain.md`).
 //! DLFT contacts work under the cyclic reduction (evaluated on all sectors).
 //! Hill stability is not available with a dynamic law (its state adds
-//! exponents) or a DLFT contact.
+//! exponents) or a DLFT contact (rigid stick gives an exact zero Floquet
+//! multiplier, which no finite Hill exponent represents:
+//! `docs/frequency-domain.md`, sec. 6).
 //!
 //! # Example: the Duffing oscillator
 //!
@@ -1293,11 +1295,7 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
         hill: bool,
     ) -> Result<()> {
         if hill {
-            return Err(Error::Unsupported {
-                what: "Hill stability with a DLFT (set-valued) contact",
-                reason:
-                    "the DLFT force depends on the inertia of the residual, not on the motion alone",
-            });
+            return Err(hill::dlft_unsupported());
         }
         if self.load_derivative {
             return Err(Error::Unsupported {
