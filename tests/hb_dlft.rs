@@ -3,7 +3,8 @@
 //! 2003): Jacobian against finite differences, independence of the penalty ε,
 //! the rigid-stick limit of the AFT Jenkins element, the stuck and the
 //! fully-slipping closed forms (Den Hartog 1931) and the event-driven time
-//! integration of the same set-valued law.
+//! integration of the same set-valued law; the same with a Stribeck drop
+//! (static coefficient above the kinetic one).
 
 use nalgebra::DMatrix;
 use stickslip::hb::{HarmonicBalance, HarmonicForcing, Harmonics, NewtonSettings};
@@ -271,7 +272,7 @@ fn dlft_frequency_response_and_bad_input() {
     assert!(branch.points.iter().all(|p| p.stable.is_none()));
 
     // bad input: non-positive penalty, Hill, cyclic reduction, coupled
-    // directions, a Stribeck drop, a moving belt
+    // directions, a moving belt (a Stribeck drop is accepted: tests below)
     let mut hb = oscillator(0.05, 0.02, 0.1, None, 3, 32);
     assert!(oscillator(0.05, 0.02, 0.1, None, 3, 32)
         .with_dlft_penalty(0.0)
@@ -304,16 +305,7 @@ fn dlft_frequency_response_and_bad_input() {
     ];
     let sys = MechanicalSystem::new(m2(), orthogonal, Zero).unwrap();
     assert!(HarmonicBalance::new(sys, f2(), Harmonics::up_to(3).unwrap(), 32).is_ok());
-    let drop = CoulombStribeck::new(Stribeck::new(0.5, 0.3, 0.1, 2.0).unwrap());
-    let sys = MechanicalSystem::new(
-        Matrices::diagonal(&[1.0], &[0.02], &[1.0]).unwrap(),
-        vec![Contact::grounded(0, 0.1, drop).unwrap()],
-        Zero,
-    )
-    .unwrap();
     let f1 = HarmonicForcing::new().cosine(1, vec![0.1]).unwrap();
-    let err = HarmonicBalance::new(sys, f1.clone(), Harmonics::up_to(3).unwrap(), 32).unwrap_err();
-    assert!(matches!(err, Error::Unsupported { .. }), "{err}");
     let belt = Contact::grounded(0, 0.1, law())
         .unwrap()
         .with_surface_velocity(0.3)
@@ -492,6 +484,262 @@ fn dlft_cyclic_reduction_equals_the_full_ring() {
                 (fd - an).abs() <= 1e-6 * scale,
                 "entry ({i}, {k}): finite difference {fd}, analytic {an}"
             );
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------
+// DLFT with a Stribeck drop
+// ---------------------------------------------------------------------------
+
+/// `ẍ + 0.02 ẋ + x + λ = f sin Ωt` with a grounded set-valued contact of
+/// normal load `N = 0.05` on the Stribeck curve
+/// `g(v) = f_d + (f_s − f_d) e^{−(|v|/v_s)²}`, `f_s = 1`, `f_d = 0.6`,
+/// `v_s = 0.1`: static limit 0.05, kinetic force 0.03 in fast slip.
+fn stribeck_system<E: Excitation>(excitation: E) -> MechanicalSystem<CoulombStribeck, E> {
+    let law = CoulombStribeck::new(Stribeck::new(1.0, 0.6, 0.1, 2.0).unwrap());
+    let c = Contact::grounded(0, 0.05, law).unwrap();
+    let m = Matrices::diagonal(&[1.0], &[0.02], &[1.0]).unwrap();
+    MechanicalSystem::new(m, vec![c], excitation).unwrap()
+}
+
+fn stribeck_hb(h: usize, n_t: usize, eps: f64) -> Hb {
+    let forcing = HarmonicForcing::new().sine(1, vec![0.1]).unwrap();
+    HarmonicBalance::new(
+        stribeck_system(Zero),
+        forcing,
+        Harmonics::up_to(h).unwrap(),
+        n_t,
+    )
+    .unwrap()
+    .with_dlft_penalty(eps)
+    .unwrap()
+}
+
+/// Newton on the Stribeck DLFT residual from `x0`: the residual jumps by
+/// `N (f_s − g(u̇_j))` (times the Galerkin weight `2/N_t`) where a sample
+/// changes from stick to slip, so Newton ends at a floor of that size; the
+/// last iterate and its residual `‖R‖_∞`.
+fn solve_floor(hb: &mut Hb, x0: &[f64], w: f64) -> (Vec<f64>, f64) {
+    let settings = NewtonSettings::default()
+        .tolerance(1e-13)
+        .unwrap()
+        .max_iterations(100);
+    match hb.solve(x0, w, &settings) {
+        Ok(s) => (s.x, s.residual),
+        Err(f) => (f.x, f.residual),
+    }
+}
+
+/// `x` of a lower harmonic set padded with zeros for `hb`'s layout.
+fn pad(hb: &Hb, lower: &Hb, x: &[f64]) -> Vec<f64> {
+    let mut out = vec![0.0; hb.unknowns()];
+    for &c in lower.layout() {
+        if let (Some(i), Some(j)) = (hb.index(0, c), lower.index(0, c)) {
+            out[i] = x[j];
+        }
+    }
+    out
+}
+
+#[test]
+fn dlft_stribeck_jacobian_matches_finite_differences() {
+    // the kinetic force depends on the slip velocity of U = wᵀX: its
+    // derivative (and the anchor's, carried through the following stick)
+    // must be in the Jacobian, in X and in Ω
+    let mut hb = stribeck_hb(5, 128, 1.0);
+    let w = 1.1;
+    let x0 = hb.linear_guess(w).unwrap();
+    let (x, res) = solve_floor(&mut hb, &x0, w);
+    println!("H = 5, N_t = 128: residual floor {res:.1e}");
+    assert!(res < 1e-4, "{res:e}");
+    let x: Vec<f64> = x
+        .iter()
+        .enumerate()
+        .map(|(i, v)| v + 1e-3 * (i as f64).sin())
+        .collect();
+    let nu = hb.unknowns();
+    let mut fx = DMatrix::zeros(nu, nu);
+    let mut fp = vec![0.0; nu];
+    hb.jacobian(&x, w, &mut fx, &mut fp).unwrap();
+    let (mut rp, mut rm) = (vec![0.0; nu], vec![0.0; nu]);
+    let scale = fx.amax();
+    for k in 0..=nu {
+        let h = 1e-7;
+        let (mut xp, mut xm) = (x.clone(), x.clone());
+        let (mut op, mut om) = (w, w);
+        if k < nu {
+            xp[k] += h;
+            xm[k] -= h;
+        } else {
+            op += h;
+            om -= h;
+        }
+        hb.residual(&xp, op, &mut rp).unwrap();
+        hb.residual(&xm, om, &mut rm).unwrap();
+        for i in 0..nu {
+            let fd = (rp[i] - rm[i]) / (2.0 * h);
+            let an = if k < nu { fx[(i, k)] } else { fp[i] };
+            assert!(
+                (fd - an).abs() <= 1e-6 * scale,
+                "entry ({i}, {k}): finite difference {fd}, analytic {an}"
+            );
+        }
+    }
+}
+
+#[test]
+fn dlft_stribeck_never_slipping_is_the_stuck_oscillator_for_any_penalty() {
+    // a held contact sees only the static limit: with N f_s above the
+    // largest holding force the DLFT solution is the constrained linear one
+    // (dof 0 held, dof 1: ẍ + 0.02 ẋ + x = 0.1 cos Ωt), independent of ε and
+    // of the kinetic curve
+    for eps in [0.3, 3.0, 30.0] {
+        let law = CoulombStribeck::new(Stribeck::new(1.0, 0.2, 0.1, 2.0).unwrap());
+        let contact = Contact::grounded(0, 1e3, law).unwrap();
+        let mats = Matrices::new(
+            DMatrix::identity(2, 2),
+            DMatrix::identity(2, 2) * 0.02,
+            DMatrix::from_row_slice(2, 2, &[2.0, -1.0, -1.0, 1.0]),
+        )
+        .unwrap();
+        let sys = MechanicalSystem::new(mats, vec![contact], Zero).unwrap();
+        let forcing = HarmonicForcing::new().cosine(1, vec![0.0, 0.1]).unwrap();
+        let mut hb = HarmonicBalance::new(sys, forcing, Harmonics::up_to(3).unwrap(), 32)
+            .unwrap()
+            .with_dlft_penalty(eps)
+            .unwrap();
+        for w in [0.5, 0.9, 1.2] {
+            let x = solve(&mut hb, w);
+            let lin = 0.1 / ((1.0 - w * w).powi(2) + (0.02 * w).powi(2)).sqrt();
+            let a1 = hb.amplitude(&x, 1, 1);
+            let held = (0..=3).map(|h| hb.amplitude(&x, 0, h)).fold(0.0, f64::max);
+            assert!(
+                (a1 - lin).abs() < 1e-10 * lin && held < 1e-12,
+                "ε = {eps}, Ω = {w}: |Q1| {a1} against {lin}, dof 0 {held}"
+            );
+        }
+    }
+}
+
+#[test]
+fn dlft_stribeck_converges_to_event_driven_integration() {
+    // ẍ + 0.02 ẋ + x + λ = 0.1 sin Ωt, Ω = 1.1, the set-valued Stribeck
+    // contact of `stribeck_system` (sticks and slips every half period): the
+    // steady state of the event-driven MechanicalSystem (Dopri5, 400 periods;
+    // stick while |holding force| ≤ N f_s, slip at N g(v) sgn v) against DLFT
+    // with the Stribeck march as H grows, for two penalties a decade apart.
+    use stickslip::integrate::{solve as integrate, Dopri5, Output, SolveOptions, Tolerances};
+    let w = 1.1;
+    let sys = stribeck_system(Harmonic::uniform(0.1, w).unwrap());
+    let period = std::f64::consts::TAU / w;
+    let n = 4096;
+    let t_end = 400.0 * period;
+    let grid: Vec<f64> = (0..=2 * n)
+        .map(|j| t_end - 2.0 * period + period * j as f64 / n as f64)
+        .collect();
+    let y0 = sys.state(0.0, &[0.0], &[0.0]).unwrap();
+    let mut dopri = Dopri5::new(Tolerances::new(1e-11, 1e-13).unwrap());
+    let opts = SolveOptions::new(Output::Grid(grid.clone())).max_steps(10_000_000);
+    let traj = integrate(&sys, &mut dopri, &y0, (0.0, t_end), &opts).unwrap();
+    let xi = sys.position_index(0);
+    // harmonics 1 and 3 over the last period, and harmonic 1 over the one before
+    let coeffs = |first: usize, h: f64| {
+        let (mut c, mut s) = (0.0, 0.0);
+        for (j, &t) in grid.iter().enumerate().skip(first).take(n) {
+            let x = traj.state(j)[xi];
+            c += 2.0 / n as f64 * x * (h * w * t).cos();
+            s += 2.0 / n as f64 * x * (h * w * t).sin();
+        }
+        (c, s)
+    };
+    let (c1, s1) = coeffs(n, 1.0);
+    let (c3, s3) = coeffs(n, 3.0);
+    let (p1, q1) = coeffs(0, 1.0);
+    let a1 = c1.hypot(s1);
+    println!(
+        "time domain: Q1 ({c1:.8}, {s1:.8}), Q3 ({c3:.8}, {s3:.8}); period-to-period change {:.1e}",
+        (c1 - p1).hypot(s1 - q1) / a1
+    );
+    // a periodic steady state (the oracle is meaningful)
+    assert!((c1 - p1).hypot(s1 - q1) < 1e-8 * a1);
+    let mut rows = Vec::new();
+    let mut previous: Vec<Option<(Hb, Vec<f64>)>> = vec![None, None];
+    for (h, n_t) in [(7usize, 256usize), (15, 1024), (31, 4096)] {
+        let mut q = Vec::new();
+        for (k, eps) in [1.0, 10.0].into_iter().enumerate() {
+            let mut hb = stribeck_hb(h, n_t, eps);
+            // from the solution at the lower H (the linear guess at H = 7)
+            let x0 = match &previous[k] {
+                Some((lower, x)) => pad(&hb, lower, x),
+                None => hb.linear_guess(w).unwrap(),
+            };
+            let (x, res) = solve_floor(&mut hb, &x0, w);
+            println!("H = {h}, ε = {eps}: residual floor {res:.1e}");
+            assert!(res < 1e-4, "H = {h}, ε = {eps}: {res:e}");
+            q.push((hb.harmonic(&x, 0, 1), hb.harmonic(&x, 0, 3)));
+            previous[k] = Some((hb, x));
+        }
+        let e1: Vec<f64> = q
+            .iter()
+            .map(|&((a, b), _)| (c1 - a).hypot(s1 - b) / a1)
+            .collect();
+        let e3: Vec<f64> = q
+            .iter()
+            .map(|&(_, (a, b))| (c3 - a).hypot(s3 - b) / a1)
+            .collect();
+        let spread = (q[0].0 .0 - q[1].0 .0).hypot(q[0].0 .1 - q[1].0 .1) / a1;
+        println!(
+            "H = {h}: Q1 (ε = 1) {:?}, (ε = 10) {:?}; Q1 errors {e1:?}, Q3 errors {e3:?}, \
+             ε spread {spread:.2e}",
+            q[0].0, q[1].0
+        );
+        rows.push((e1[0].max(e1[1]), e3[0].max(e3[1]), spread));
+    }
+    // measured: Q1 errors 9.4e-2, 5.0e-2, 2.7e-2 (H = 7, 15, 31; first order
+    // in 1/H, as with Coulomb), Q3 errors 2.0e-3, 1.1e-3, 5.7e-4; ε spreads
+    // 1.7e-2, 2.4e-3, 2.9e-3 (the last at the Newton floor 8.1e-5 of ε = 1)
+    for k in 0..2 {
+        // the truncation error falls as H grows
+        assert!(rows[k].0 > 1.5 * rows[k + 1].0, "{rows:?}");
+        assert!(rows[k].1 > 1.5 * rows[k + 1].1, "{rows:?}");
+    }
+    for (e1, e3, spread) in &rows {
+        // ε moves the solution by less than the truncation error
+        assert!(spread < e1, "{rows:?}");
+        assert!(e3 < e1, "{rows:?}");
+    }
+    assert!(
+        rows[1].2 < 0.2 * rows[1].0 && rows[2].2 < 0.2 * rows[2].0,
+        "{rows:?}"
+    );
+    assert!(rows[2].0 < 0.05, "{rows:?}");
+    // the static limit alone does not give this response: a Coulomb contact
+    // at N f_s = 0.05 is 3.2e-1 away in Q1. A Coulomb contact at the fast
+    // kinetic force 0.03 is 2.7e-2 (Q1) and 7.2e-4 (Q3) away, the size of
+    // the H = 31 truncation error: this case does not separate the drop from
+    // kinetic Coulomb friction beyond that (printed, not asserted)
+    for limit in [0.05, 0.03] {
+        let slider = CoulombStribeck::new(Stribeck::coulomb(1.0).unwrap());
+        let c = Contact::grounded(0, limit, slider).unwrap();
+        let m = Matrices::diagonal(&[1.0], &[0.02], &[1.0]).unwrap();
+        let sys = MechanicalSystem::new(m, vec![c], Zero).unwrap();
+        let forcing = HarmonicForcing::new().sine(1, vec![0.1]).unwrap();
+        let mut hb = HarmonicBalance::new(sys, forcing, Harmonics::up_to(31).unwrap(), 4096)
+            .unwrap()
+            .with_dlft_penalty(1.0)
+            .unwrap();
+        let x = solve(&mut hb, w);
+        let (a, b) = hb.harmonic(&x, 0, 1);
+        let (a3, b3) = hb.harmonic(&x, 0, 3);
+        let d1 = (c1 - a).hypot(s1 - b) / a1;
+        let d3 = (c3 - a3).hypot(s3 - b3) / a1;
+        println!(
+            "Coulomb limit {limit}: Q1 ({a:.8}, {b:.8}), Q3 ({a3:.8}, {b3:.8}); \
+             {d1:.2e}, {d3:.2e} from the Stribeck steady state"
+        );
+        if limit == 0.05 {
+            assert!(d1 > 5.0 * rows[2].0, "{d1:e}, {d3:e} against {rows:?}");
         }
     }
 }

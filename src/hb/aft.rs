@@ -68,6 +68,12 @@ pub(crate) struct Aft {
     /// rates of the sensitivity recurrence, tabulated once instead of two
     /// `sin`/`cos` per sample, coefficient and call).
     rate: Vec<f64>,
+    /// DLFT contacts with a Stribeck drop: the slip velocity `u̇_j` of the
+    /// contact's own motion `U = wᵀX` and the slope `∂λ_j/∂u̇` of the
+    /// kinetic force at the slip samples (zero elsewhere); empty unless
+    /// [`Aft::enable_dlft_kinetic`] was called.
+    vel: Vec<f64>,
+    kin_b: Vec<f64>,
 }
 
 impl std::fmt::Debug for Aft {
@@ -192,6 +198,160 @@ impl Aft {
             dlam: Vec::new(),
             step_gain: Vec::new(),
             rate: Vec::new(),
+            vel: Vec::new(),
+            kin_b: Vec::new(),
+        }
+    }
+
+    /// Allocates the work space of DLFT contacts with a Stribeck drop.
+    pub(crate) fn enable_dlft_kinetic(&mut self) {
+        self.vel = vec![0.0; self.n_t];
+        self.kin_b = vec![0.0; self.n_t];
+    }
+
+    /// Keeps the velocity series `u̇_j` of the last [`Self::synthesize`] as
+    /// the slip velocity of [`Self::dlft_kinetic`].
+    pub(crate) fn keep_velocity(&mut self) {
+        self.vel.copy_from_slice(&self.ud);
+    }
+
+    /// DLFT correction march of a set-valued contact with a Stribeck drop
+    /// (static limit `f_s` above the kinetic force), on the prediction
+    /// `Ũ_j = Λ̂_j/ε` in `u` and the slip velocity `v_j` of
+    /// [`Self::keep_velocity`]. With the slider `s` (`λ_cor = ε s`), the
+    /// predicted force `λ_pre,j = ε (Ũ_j − s)` and `σ` the slip direction of
+    /// the previous sample (0 if it stuck):
+    ///
+    /// * slip goes on in direction `σ` while `σ λ_pre,j ≥ |λ_k(v_j)|`,
+    ///   `λ_k(v) = σ N g(v)` the kinetic force of `kinetic(v, σ)`;
+    /// * otherwise the contact sticks while `|λ_pre,j| ≤ f_s` (`λ_j = λ_pre,j`,
+    ///   `s` kept);
+    /// * otherwise it slips in `σ' = sign λ_pre,j`: `λ_j = λ_k(v_j)` in that
+    ///   direction, `s = Ũ_j − λ_j/ε`.
+    ///
+    /// For `g ≡ f_s` (Coulomb) this is the Jenkins march of [`Self::jenkins`].
+    /// Marched from `s = 0`, stuck, until the state repeats over a period (at
+    /// most [`MAX_SWEEPS`] sweeps). Fills `f`; `a = ε` at stick samples (the
+    /// derivative in `Ũ`); `b = 0`; `kin_b = ∂λ_k/∂v` at slip samples and `g`,
+    /// the `Ω` derivative at fixed coefficients through `v_j = Ω dU/dτ`
+    /// (`kin_b_j v_j/Ω` at a slip sample, the anchor's at a stick sample after it).
+    pub(crate) fn dlft_kinetic<K: Fn(f64, f64) -> (f64, f64)>(
+        &mut self,
+        eps: f64,
+        f_s: f64,
+        omega: f64,
+        kinetic: K,
+    ) -> Result<()> {
+        let n = self.n_t;
+        let scale = self.u.iter().fold(f_s / eps, |m, v| m.max(v.abs()));
+        let (mut s, mut dir, mut anchor) = (0.0, 0.0, usize::MAX);
+        for _ in 0..MAX_SWEEPS {
+            let (s_start, dir_start, anchor_start) = (s, dir, anchor);
+            for j in 0..n {
+                let trial = eps * (self.u[j] - s);
+                let v = self.vel[j];
+                let mut slip = 0.0;
+                if dir != 0.0 && dir * trial >= dir * kinetic(v, dir).0 {
+                    slip = dir;
+                } else if trial.abs() > f_s {
+                    slip = trial.signum();
+                }
+                if slip != 0.0 {
+                    let (lam, slope) = kinetic(v, slip);
+                    if !(lam.is_finite() && slope.is_finite()) {
+                        return Err(Error::InvalidParameter {
+                            name: "kinetic friction force",
+                            value: if lam.is_finite() { slope } else { lam },
+                            reason: "the friction law returned a non-finite slip force or slope",
+                        });
+                    }
+                    self.f[j] = lam;
+                    self.kin_b[j] = slope;
+                    s = self.u[j] - lam / eps;
+                    anchor = j;
+                    self.stick[j] = false;
+                } else {
+                    self.f[j] = trial;
+                    self.kin_b[j] = 0.0;
+                    self.stick[j] = true;
+                }
+                dir = slip;
+                self.anchor[j] = anchor;
+            }
+            if anchor == anchor_start && dir == dir_start && (s - s_start).abs() <= 1e-12 * scale {
+                for j in 0..n {
+                    let i = if self.stick[j] { self.anchor[j] } else { j };
+                    self.a[j] = if self.stick[j] { eps } else { 0.0 };
+                    self.b[j] = 0.0;
+                    self.g[j] = if i == usize::MAX {
+                        0.0
+                    } else {
+                        self.kin_b[i] * self.vel[i] / omega
+                    };
+                }
+                return Ok(());
+            }
+        }
+        Err(Error::NoConvergence {
+            what: "DLFT contact with a Stribeck drop in the AFT (periodic slider state)",
+            iterations: MAX_SWEEPS,
+            residual: (s / scale).abs(),
+        })
+    }
+
+    /// `∂F_A/∂U_B` of [`Self::dlft_kinetic`] through the slip velocity
+    /// `v_j = Ω Σ_B U_B φ_B'(τ_j)` of the contact's own motion, into `jac`
+    /// (overwritten): at a slip sample `kin_b_j ∂v_j/∂U_B`; at a stick sample
+    /// after the slip at sample `i` the force is `ε (Ũ_j − Ũ_i) + λ_i`, so it
+    /// carries the anchor's `kin_b_i ∂v_i/∂U_B`.
+    pub(crate) fn dlft_velocity_jacobian(&mut self, omega: f64, jac: &mut DMatrix<f64>) {
+        let n = self.n_t;
+        let m = self.layout.len();
+        let inv_n = 1.0 / n as f64;
+        // slip samples: the velocity part of `jacobian` on the series kin_b
+        for (z, b) in self.buf.iter_mut().zip(&self.kin_b) {
+            *z = Complex::new(*b, 0.0);
+        }
+        self.spectra(true);
+        for (i, &row) in self.layout.iter().enumerate() {
+            for (k, &col) in self.layout.iter().enumerate() {
+                jac[(i, k)] = match col {
+                    Coefficient::Mean => 0.0,
+                    Coefficient::Cos(h) => {
+                        -(h as f64) * omega * product(&self.ca, &self.sa, row, Coefficient::Sin(h))
+                    }
+                    Coefficient::Sin(h) => {
+                        h as f64 * omega * product(&self.ca, &self.sa, row, Coefficient::Cos(h))
+                    }
+                };
+            }
+        }
+        // stick runs after a slip: the anchor's velocity sensitivity
+        let mut j = 0;
+        while j < n {
+            let i = self.anchor[j];
+            if !self.stick[j] || i == usize::MAX || self.kin_b[i] == 0.0 {
+                j += 1;
+                continue;
+            }
+            self.row_a.fill(0.0);
+            while j < n && self.stick[j] && self.anchor[j] == i {
+                let tau = TAU * j as f64 * inv_n;
+                for (r, c) in self.row_a.iter_mut().zip(&self.layout) {
+                    *r += basis(*c, tau);
+                }
+                j += 1;
+            }
+            let tau_i = TAU * i as f64 * inv_n;
+            for (r, c) in self.row_b.iter_mut().zip(&self.layout) {
+                *r = omega * basis_rate(*c, tau_i);
+            }
+            for a in 0..m {
+                let w = self.kin_b[i] * inv_n * mean_weight(self.layout[a]) * self.row_a[a];
+                for b in 0..m {
+                    jac[(a, b)] += w * self.row_b[b];
+                }
+            }
         }
     }
 

@@ -74,6 +74,13 @@
 //! stiffness `ε` on `Λ̂/ε`, with its exact Jacobian; penalty `ε` by
 //! [`HarmonicBalance::with_dlft_penalty`]. At finite `H` the solution moves
 //! with `ε` by less than the truncation error (`docs/frequency-domain.md`).
+//! A set-valued law with a Stribeck drop (static coefficient `f_s` above the
+//! kinetic `g(v)`, e.g. [`crate::friction::CoulombStribeck`] on a Stribeck
+//! curve, [`crate::friction::StaticKinetic`]) is marched with two limits:
+//! stick while `|λ_pre,j| ≤ N f_s`, slip at the kinetic force `N g(u̇_j)` in
+//! the direction of `λ_pre` (at convergence the sign of the slip velocity),
+//! slip going on while `σ λ_pre,j ≥ N g(u̇_j)`; `u̇` is the velocity of the
+//! contact's own motion `wᵀX`, and the Jacobian carries `∂g/∂u̇`.
 //! DLFT contacts work under the cyclic reduction (evaluated on all sectors).
 //! Hill stability is not available with a dynamic law (its state adds
 //! exponents) or a DLFT contact (rigid stick gives an exact zero Floquet
@@ -397,8 +404,15 @@ enum Source {
     },
     /// Jenkins contact: spring `k_t`, Coulomb slider of limit force `f_s`.
     Jenkins { k_t: f64, f_s: f64 },
-    /// Set-valued Coulomb contact by DLFT, limit force `f_s = N f`.
-    Dlft { f_s: f64 },
+    /// Set-valued contact `j` by DLFT, static limit force `f_s = N f_s`;
+    /// with `kinetic` (a Stribeck drop) the slip force is `N g(u̇)` of the
+    /// law's [`FrictionLaw::slip_coefficient`], else `f_s` (Coulomb).
+    Dlft {
+        f_s: f64,
+        contact: usize,
+        normal: f64,
+        kinetic: bool,
+    },
     /// A user force.
     User(Box<dyn LocalNonlinearity>),
 }
@@ -656,7 +670,7 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
     /// Errors: `time_samples < 2(2H + 1)` (aliasing) or above
     /// [`MAX_TIME_SAMPLES`]; a forcing vector of the wrong length or on a
     /// harmonic not in the set; a contact HB cannot represent yet (set-valued
-    /// law with a Stribeck drop or on a moving belt, set-valued contacts of
+    /// law on a moving belt, set-valued contacts of
     /// non-orthogonal directions, a dynamic law not affine in its state, a
     /// Jenkins slider with a Stribeck drop): [`Error::Unsupported`]; `H = 0`
     /// with contacts.
@@ -748,13 +762,7 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
                 });
             } else if law.needs_holding() {
                 let f_s = law.static_coefficient();
-                let coulomb = is_coulomb(law);
-                if !coulomb {
-                    return Err(Error::Unsupported {
-                        what: "harmonic balance (DLFT) of a set-valued law with a Stribeck drop",
-                        reason: "the DLFT contact is a Coulomb law (f_s = f_d): use Arctangent on the Stribeck curve",
-                    });
-                }
+                let kinetic = !is_coulomb(law);
                 if c.surface_velocity() != 0.0 {
                     return Err(Error::Unsupported {
                         what: "harmonic balance (DLFT) of a contact on a moving belt",
@@ -763,6 +771,9 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
                 }
                 Source::Dlft {
                     f_s: c.normal_load() * f_s,
+                    contact: j,
+                    normal: c.normal_load(),
+                    kinetic,
                 }
             } else {
                 Source::Friction {
@@ -820,6 +831,12 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
         };
         let n_elements = elements.len();
         let mut aft = Aft::new(layout.clone(), h_max, time_samples);
+        if elements
+            .iter()
+            .any(|e| matches!(e.source, Source::Dlft { kinetic: true, .. }))
+        {
+            aft.enable_dlft_kinetic();
+        }
         if elements
             .iter()
             .any(|e| matches!(e.source, Source::Dynamic { .. }))
@@ -1147,9 +1164,24 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
                     aft.jenkins_load_sensitivity(*f_s);
                 }
             }
-            Source::Dlft { f_s } => {
-                // the correction march is a Jenkins element of stiffness ε on Ũ
-                aft.jenkins(self.dlft_penalty, f_s * self.load_scale)?;
+            Source::Dlft {
+                f_s,
+                contact,
+                normal,
+                kinetic,
+            } => {
+                if *kinetic {
+                    // stick below the static limit, slip at the kinetic force
+                    let law = self.system.contact_elements()[*contact].law();
+                    let normal = normal * self.load_scale;
+                    aft.dlft_kinetic(self.dlft_penalty, f_s * self.load_scale, omega, |v, d| {
+                        let (g, dg) = law.slip_coefficient(v, d);
+                        (normal * g, normal * dg)
+                    })?;
+                } else {
+                    // the correction march is a Jenkins element of stiffness ε on Ũ
+                    aft.jenkins(self.dlft_penalty, f_s * self.load_scale)?;
+                }
             }
             Source::User(el) => {
                 for j in 0..aft.n_t {
@@ -1306,6 +1338,13 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
         let n = self.n;
         let m = self.layout.len();
         let eps = self.dlft_penalty;
+        let kinetic = matches!(self.elements[e].source, Source::Dlft { kinetic: true, .. });
+        if kinetic {
+            // the slip velocity is that of the contact's own motion U = wᵀX
+            self.project(e, x);
+            self.aft.synthesize(&self.coef, omega);
+            self.aft.keep_velocity();
+        }
         let dir = &self.elements[e].direction;
         let ww: f64 = dir.iter().map(|(_, w)| w * w).sum();
         let c = 1.0 / (ww * eps);
@@ -1317,7 +1356,13 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
         }
         self.aft.synthesize(&self.coef, omega);
         self.element_series(e, omega)?;
-        self.aft.project_force(&mut self.local_f, None);
+        if kinetic && jac.is_some() {
+            // `coef` is free after the synthesis: the Ω derivative at fixed Ũ, U
+            self.aft
+                .project_force(&mut self.local_f, Some(&mut self.coef));
+        } else {
+            self.aft.project_force(&mut self.local_f, None);
+        }
         let dir = &self.elements[e].direction;
         if let Some((fx, fp)) = jac {
             self.aft.jacobian(omega, &mut self.local_j, None);
@@ -1351,6 +1396,22 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
                 }
             }
             self.local_g = gp;
+            if kinetic {
+                // through the slip velocity of U = wᵀX (not of Ũ)
+                self.aft.dlft_velocity_jacobian(omega, &mut self.local_jv);
+                for a in 0..m {
+                    for &(d, w) in dir {
+                        let row = a * n + d;
+                        fp[row] += w * self.coef[a];
+                        for b in 0..m {
+                            let v = self.local_jv[(a, b)];
+                            for &(d2, w2) in dir {
+                                fx[(row, b * n + d2)] += w * w2 * v;
+                            }
+                        }
+                    }
+                }
+            }
         }
         for a in 0..m {
             for &(d, w) in dir {
