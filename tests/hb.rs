@@ -545,12 +545,29 @@ fn bad_input_returns_errors() {
         MechanicalSystem::new(m.clone(), vec![], Zero).unwrap();
     let f = HarmonicForcing::new().cosine(2, vec![1.0]).unwrap();
     assert!(HarmonicBalance::new(sys, f, Harmonics::odd(3).unwrap(), 16).is_err());
-    // set-valued law without k_t and with a Stribeck drop: DLFT takes Coulomb only
-    // (the Coulomb case is tests/hb_dlft.rs)
+    // set-valued law without k_t and with a Stribeck drop: DLFT accepts it
+    // (stick below N f_s, kinetic slip; tests/hb_dlft.rs checks the physics);
+    // a Jenkins contact with a Stribeck slider is refused
     let sv = CoulombStribeck::new(Stribeck::new(0.5, 0.3, 0.1, 2.0).unwrap());
     let sys = MechanicalSystem::new(
         m.clone(),
         vec![Contact::grounded(0, 1.0, sv).unwrap()],
+        Zero,
+    )
+    .unwrap();
+    assert!(HarmonicBalance::new(
+        sys,
+        HarmonicForcing::new(),
+        Harmonics::up_to(3).unwrap(),
+        16
+    )
+    .is_ok());
+    let sys = MechanicalSystem::new(
+        m.clone(),
+        vec![Contact::grounded(0, 1.0, sv)
+            .unwrap()
+            .with_tangential_stiffness(2.0)
+            .unwrap()],
         Zero,
     )
     .unwrap();
