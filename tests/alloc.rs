@@ -2,7 +2,8 @@
 //! linear solver), Ros34pw2, Rodas5p and Dopri5 take steps on the 30-blade B30 chain without a
 //! single heap allocation, counted by an instrumented global allocator; a
 //! 200-dof dense `MechanicalSystem` with 10 Jenkins contacts solves (mode
-//! switches included) without allocating per step.
+//! switches included) without allocating per step; Rodas5p on the series-LuGre
+//! ring (cell layout, blocks of 5) neither.
 //!
 //! One test only: the counter is global, so concurrent tests would pollute it.
 
@@ -158,6 +159,18 @@ fn no_allocation_per_step_after_warm_up() -> Result<()> {
             0,
             "Rodas4Variational allocated {n} times up to t = {}",
             rv.t()
+        );
+    }
+    // the series-LuGre ring of model form (iv): cells of two dofs (blade,
+    // node), block LU of 5 × 5 blocks
+    {
+        let series = stickslip::presets::disk_series_lugre(1, 0.56, 1e-3)?;
+        let mut r5 = Rodas5p::new(tol);
+        let (n, t) = allocations_while_stepping(&series, &mut r5, 100, 1000)?;
+        assert!(r5.uses_block_solver());
+        assert_eq!(
+            n, 0,
+            "Rodas5p on the series ring (cells of 2 dofs) allocated {n} times up to t = {t}"
         );
     }
     // Rodas4 with the dense LU (the model has no block structure)

@@ -34,8 +34,9 @@ type Blk<const B: usize> = [[f64; B]; B];
 /// LU factors of the shifted block-(cyclic-)tridiagonal matrix `σ I − A`.
 ///
 /// Buffers are allocated in [`Self::new`]; [`Self::factor_shifted`] and
-/// [`Self::solve`] do not allocate. Block sizes 1 to 4 are supported (a chain
-/// has 2 or 3 states per body).
+/// [`Self::solve`] do not allocate. Block sizes 1 to [`MAX_BLOCK`](crate::system::MAX_BLOCK) = 8 are
+/// supported (a chain has 2 or 3 states per body; a chain of cells, e.g. a
+/// blade and a contact node with a LuGre bristle, 5).
 ///
 /// ```
 /// use stickslip::integrate::BlockTridiagonalLu;
@@ -65,6 +66,10 @@ enum Inner {
     B2(Core<2>),
     B3(Core<3>),
     B4(Core<4>),
+    B5(Core<5>),
+    B6(Core<6>),
+    B7(Core<7>),
+    B8(Core<8>),
 }
 
 macro_rules! dispatch {
@@ -74,13 +79,17 @@ macro_rules! dispatch {
             Inner::B2($c) => $e,
             Inner::B3($c) => $e,
             Inner::B4($c) => $e,
+            Inner::B5($c) => $e,
+            Inner::B6($c) => $e,
+            Inner::B7($c) => $e,
+            Inner::B8($c) => $e,
         }
     };
 }
 
 impl BlockTridiagonalLu {
     /// Buffers for matrices of structure `structure`
-    /// ([`JacobianStructure::BlockTridiagonal`], block size 1–4).
+    /// ([`JacobianStructure::BlockTridiagonal`], block size 1 to [`MAX_BLOCK`](crate::system::MAX_BLOCK)).
     pub fn new(structure: JacobianStructure) -> Result<Self> {
         let JacobianStructure::BlockTridiagonal {
             block,
@@ -106,10 +115,14 @@ impl BlockTridiagonalLu {
             2 => Inner::B2(Core::new(blocks, cyclic)),
             3 => Inner::B3(Core::new(blocks, cyclic)),
             4 => Inner::B4(Core::new(blocks, cyclic)),
+            5 => Inner::B5(Core::new(blocks, cyclic)),
+            6 => Inner::B6(Core::new(blocks, cyclic)),
+            7 => Inner::B7(Core::new(blocks, cyclic)),
+            8 => Inner::B8(Core::new(blocks, cyclic)),
             _ => {
                 return Err(Error::Unsupported {
-                    what: "block size above 4 in the block-tridiagonal LU",
-                    reason: "only the chain's 2 or 3 states per body (and 1, 4) are implemented",
+                    what: "block size above MAX_BLOCK in the block-tridiagonal LU",
+                    reason: "only blocks of 1 to 8 states (cells of a chain) are implemented",
                 })
             }
         };
@@ -618,7 +631,7 @@ mod tests {
 
     #[test]
     fn block_solution_matches_dense_lu() {
-        for b in 1..=4 {
+        for b in 1..=8 {
             for n in [1, 2, 3, 4, 7, 30] {
                 check(b, n, false, 6.0);
                 if n >= 3 {
@@ -630,7 +643,7 @@ mod tests {
 
     #[test]
     fn many_right_hand_sides_are_bit_identical_to_single_solves() {
-        for b in 1..=4 {
+        for b in 1..=8 {
             for (n, cyclic) in [(1, false), (5, false), (3, true), (7, true)] {
                 let a = random(b, n, cyclic, 7 + b as u64);
                 let mut lu = BlockTridiagonalLu::new(a.structure()).expect("structure");

@@ -49,17 +49,23 @@
 //!
 //! Where the couplings allow a block-(cyclic-)tridiagonal Jacobian (see
 //! [`MechanicalSystem::jacobian_structure`](OdeJacobian::jacobian_structure)),
-//! the state is interleaved per degree of freedom, `(q_i, q̇_i, entries of the
-//! contacts anchored at i, padding)`, the contacts' entries stored with the
-//! first degree of freedom of their direction, exactly the layout of
-//! [`CyclicChain`](super::CyclicChain); otherwise it is `(q_0, q̇_0, …, q_{n−1},
+//! the state is interleaved per **cell** of `g` consecutive degrees of
+//! freedom, `(q_{gc}, q̇_{gc}, …, q_{gc+g−1}, q̇_{gc+g−1}, entries of the
+//! contacts anchored in cell c, padding)`, the contacts' entries stored with
+//! the cell of the first degree of freedom of their direction. With `g = 1`
+//! (nearest-neighbour couplings) this is exactly the layout of
+//! [`CyclicChain`](super::CyclicChain); `g = 2` serves e.g. a ring of blades
+//! and contact nodes (`presets::series_lugre_ring`), whose blade–blade
+//! coupling skips the node. Otherwise the state is `(q_0, q̇_0, …, q_{n−1},
 //! q̇_{n−1})` followed by the contacts' entries in contact order, the layout of
 //! [`Oscillator`](super::Oscillator) and [`Belt`](super::Belt).
 
 use nalgebra::DMatrix;
 
 use super::structure::JacobianSink;
-use super::{BlockTridiagonal, FrictionSystem, JacobianStructure, OdeJacobian, OdeSystem};
+use super::{
+    BlockTridiagonal, FrictionSystem, JacobianStructure, OdeJacobian, OdeSystem, MAX_BLOCK,
+};
 use crate::error::{finite, positive, Error, Result};
 use crate::excitation::Excitation;
 use crate::friction::{ContactState, FrictionLaw};
@@ -535,7 +541,10 @@ pub struct MechanicalSystem<L, E> {
     slot: Vec<usize>,
     /// Contacts with a mode (guards), in guard order.
     moded: Vec<usize>,
+    /// State entries per cell of the interleaved layout (2 for the dense one).
     stride: usize,
+    /// State index of `q_i` per dof.
+    qi: Vec<usize>,
     dim: usize,
     structure: JacobianStructure,
     any_holding: bool,
@@ -570,6 +579,7 @@ impl<L: FrictionLaw, E: Excitation> MechanicalSystem<L, E> {
             slot: Vec::new(),
             moded: Vec::new(),
             stride: 2,
+            qi: Vec::new(),
             dim: 0,
             structure: JacobianStructure::Dense,
             any_holding: false,
@@ -797,58 +807,34 @@ impl<L: FrictionLaw, E: Excitation> MechanicalSystem<L, E> {
         self.moded = (0..nc)
             .filter(|&j| matches!(self.kinds[j], Kind::Holding | Kind::Jenkins))
             .collect();
-        // band detection: every coupling between dofs i, k within |i − k| ≤ 1,
-        // or the corners (0, n−1), (n−1, 0) of a ring
-        let mut banded = !self.any_holding;
-        let mut corner = false;
-        let mut check = |i: usize, k: usize| {
-            let d = i.abs_diff(k);
-            if d > 1 {
-                if n >= 3 && d == n - 1 {
-                    corner = true;
-                } else {
-                    banded = false;
-                }
-            }
-        };
-        for a in [&self.a_k, &self.a_c] {
-            for i in 0..n {
-                for (k, _) in a.lane(i) {
-                    check(i, k);
-                }
-            }
-        }
-        for j in 0..nc {
-            let anchor = self.contacts[j].direction[0].0;
-            for (r, _) in self.mw.lane(j) {
-                for (c, _) in self.w.lane(j) {
-                    check(r, c);
-                }
-                check(r, anchor);
-            }
-            for (c, _) in self.w.lane(j) {
-                check(anchor, c);
-            }
-        }
-        let mut per_dof = vec![0usize; n];
-        for (j, c) in self.contacts.iter().enumerate() {
-            per_dof[c.direction[0].0] += self.kinds[j].entries();
-        }
-        let stride_blocked = 2 + per_dof.iter().copied().max().unwrap_or(0);
+        // cell detection: the smallest cell size g (dividing n) such that
+        // every coupling joins dofs of the same or neighbouring cells, or the
+        // corner cells (0, n/g − 1) of a ring; g = 1 is the per-dof band
+        let layout = self.cell_layout();
         self.slot = vec![0; nc];
-        if banded {
-            self.stride = stride_blocked;
-            let mut used = vec![0usize; n];
+        self.qi = vec![0; n];
+        if let Some((g, corner)) = layout {
+            let cells = n / g;
+            let mut per_cell = vec![0usize; cells];
             for (j, c) in self.contacts.iter().enumerate() {
-                let a = c.direction[0].0;
-                self.slot[j] = self.stride * a + 2 + used[a];
+                per_cell[c.direction[0].0 / g] += self.kinds[j].entries();
+            }
+            self.stride = 2 * g + per_cell.iter().copied().max().unwrap_or(0);
+            for (i, q) in self.qi.iter_mut().enumerate() {
+                *q = self.stride * (i / g) + 2 * (i % g);
+            }
+            let mut used = vec![0usize; cells];
+            for (j, c) in self.contacts.iter().enumerate() {
+                let a = c.direction[0].0 / g;
+                self.slot[j] = self.stride * a + 2 * g + used[a];
                 used[a] += self.kinds[j].entries();
             }
-            self.dim = self.stride * n;
-            self.structure = if self.stride <= 4 && n >= 2 && (n >= 3 || !corner) {
+            self.dim = self.stride * cells;
+            self.structure = if self.stride <= MAX_BLOCK && cells >= 2 && (cells >= 3 || !corner)
+            {
                 JacobianStructure::BlockTridiagonal {
                     block: self.stride,
-                    blocks: n,
+                    blocks: cells,
                     cyclic: corner,
                 }
             } else {
@@ -856,6 +842,9 @@ impl<L: FrictionLaw, E: Excitation> MechanicalSystem<L, E> {
             };
         } else {
             self.stride = 2;
+            for (i, q) in self.qi.iter_mut().enumerate() {
+                *q = 2 * i;
+            }
             let mut next = 2 * n;
             for j in 0..nc {
                 self.slot[j] = next;
@@ -865,6 +854,89 @@ impl<L: FrictionLaw, E: Excitation> MechanicalSystem<L, E> {
             self.structure = JacobianStructure::Dense;
         }
         Ok(())
+    }
+
+    /// Calls `f(i, k)` for every coupling of degrees of freedom `i` (row) and
+    /// `k` (column) of the Jacobian: the nonzeros of `M⁻¹K` and `M⁻¹C`, and per
+    /// contact `supp(M⁻¹w_j) × supp(w_j)` and the couplings of its internal
+    /// entries, stored with its anchor (the first dof of its direction).
+    /// Stops at the first `false` of `f` and returns it.
+    fn couplings(&self, mut f: impl FnMut(usize, usize) -> bool) -> bool {
+        for a in [&self.a_k, &self.a_c] {
+            for i in 0..self.n {
+                for (k, _) in a.lane(i) {
+                    if !f(i, k) {
+                        return false;
+                    }
+                }
+            }
+        }
+        for j in 0..self.contacts.len() {
+            let anchor = self.contacts[j].direction[0].0;
+            for (r, _) in self.mw.lane(j) {
+                for (c, _) in self.w.lane(j) {
+                    if !f(r, c) {
+                        return false;
+                    }
+                }
+                if !f(r, anchor) {
+                    return false;
+                }
+            }
+            for (c, _) in self.w.lane(j) {
+                if !f(anchor, c) {
+                    return false;
+                }
+            }
+        }
+        true
+    }
+
+    /// Whether every coupling joins dofs in the same or neighbouring cells of
+    /// `g` consecutive dofs (cell `i / g`), or the corner cells `0, n/g − 1`
+    /// of a ring (at least three cells): `Some(corner used)`, `None` if not.
+    fn cells_fit(&self, g: usize) -> Option<bool> {
+        let cells = self.n / g;
+        let mut corner = false;
+        let ok = self.couplings(|i, k| {
+            let d = (i / g).abs_diff(k / g);
+            if d <= 1 {
+                true
+            } else if cells >= 3 && d == cells - 1 {
+                corner = true;
+                true
+            } else {
+                false
+            }
+        });
+        ok.then_some(corner)
+    }
+
+    /// The cell size `g` of the interleaved state layout and whether the ring
+    /// corners are used, `None` for the dense layout (a holding-force law, or
+    /// no admissible `g`). `g = 1` whenever the per-dof band fits (its layout
+    /// is kept even when its stride exceeds [`MAX_BLOCK`]); otherwise the
+    /// smallest `g ≥ 2` dividing `n`, with at least two cells, whose cell stride
+    /// `2g + (entries of the contacts anchored in the cell)` is at most
+    /// [`MAX_BLOCK`].
+    fn cell_layout(&self) -> Option<(usize, bool)> {
+        let n = self.n;
+        if self.any_holding || n == 0 {
+            return None;
+        }
+        if let Some(corner) = self.cells_fit(1) {
+            return Some((1, corner));
+        }
+        (2..=MAX_BLOCK / 2)
+            .filter(|&g| n % g == 0 && n / g >= 2)
+            .filter(|&g| {
+                let mut per_cell = vec![0usize; n / g];
+                for (j, c) in self.contacts.iter().enumerate() {
+                    per_cell[c.direction[0].0 / g] += self.kinds[j].entries();
+                }
+                2 * g + per_cell.iter().copied().max().unwrap_or(0) <= MAX_BLOCK
+            })
+            .find_map(|g| self.cells_fit(g).map(|corner| (g, corner)))
     }
 
     // ---------------------------------------------------------------- accessors
@@ -946,13 +1018,17 @@ impl<L: FrictionLaw, E: Excitation> MechanicalSystem<L, E> {
         k
     }
 
-    /// State index of `q_i`.
+    /// State index of `q_i` (for `i ≥ n` an index past the state,
+    /// `dim + 2 (i − n)`, as no degree of freedom has it).
     pub fn position_index(&self, i: usize) -> usize {
-        self.stride * i
+        match self.qi.get(i) {
+            Some(&p) => p,
+            None => self.dim.saturating_add((i - self.n).saturating_mul(2)),
+        }
     }
-    /// State index of `q̇_i`.
+    /// State index of `q̇_i` (past the state for `i ≥ n`).
     pub fn velocity_index(&self, i: usize) -> usize {
-        self.stride * i + 1
+        self.position_index(i).saturating_add(1)
     }
     /// State index of the first internal entry of contact `j` (`z` of a
     /// dynamic law, the mode of a holding-force law, the slider position `s`
@@ -1009,11 +1085,11 @@ impl<L: FrictionLaw, E: Excitation> MechanicalSystem<L, E> {
     fn u(&self, j: usize, y: &[f64]) -> f64 {
         let mut it = self.w.lane(j);
         let mut acc = match it.next() {
-            Some((d, c)) => c * y[self.stride * d],
+            Some((d, c)) => c * y[self.qi[d]],
             None => 0.0,
         };
         for (d, c) in it {
-            acc += c * y[self.stride * d];
+            acc += c * y[self.qi[d]];
         }
         acc
     }
@@ -1023,11 +1099,11 @@ impl<L: FrictionLaw, E: Excitation> MechanicalSystem<L, E> {
     fn u_dot(&self, j: usize, y: &[f64]) -> f64 {
         let mut it = self.w.lane(j);
         let mut acc = match it.next() {
-            Some((d, c)) => c * y[self.stride * d + 1],
+            Some((d, c)) => c * y[self.qi[d] + 1],
             None => 0.0,
         };
         for (d, c) in it {
-            acc += c * y[self.stride * d + 1];
+            acc += c * y[self.qi[d] + 1];
         }
         acc + self.contacts[j].surface_velocity
     }
@@ -1111,17 +1187,9 @@ impl<L: FrictionLaw, E: Excitation> MechanicalSystem<L, E> {
     }
 
     fn rhs_impl(&self, t: f64, y: &[f64], dy: &mut [f64]) {
-        let s = self.stride;
-        let n = self.n;
-        for i in 0..n {
-            dy[s * i] = y[s * i + 1];
-            dy[s * i + 1] = 0.0;
-            for e in 2..s {
-                dy[s * i + e] = 0.0;
-            }
-        }
-        for v in dy[s * n..].iter_mut() {
-            *v = 0.0;
+        dy.fill(0.0);
+        for &p in &self.qi {
+            dy[p] = y[p + 1];
         }
         // excitation a chunk at a time through a stack buffer (no allocation)
         const CHUNK: usize = 32;
@@ -1132,20 +1200,20 @@ impl<L: FrictionLaw, E: Excitation> MechanicalSystem<L, E> {
             self.excitation.forces(t, first, &mut forces[..len]);
             for (k, &f) in forces[..len].iter().enumerate() {
                 for (r, g) in self.g_cols.lane(first + k) {
-                    dy[s * r + 1] += g * f;
+                    dy[self.qi[r] + 1] += g * f;
                 }
             }
             first += len;
         }
-        for i in 0..n {
-            let mut acc = dy[s * i + 1];
+        for i in 0..self.n {
+            let mut acc = dy[self.qi[i] + 1];
             for (c, a) in self.a_k.lane(i) {
-                acc -= a * y[s * c];
+                acc -= a * y[self.qi[c]];
             }
             for (c, a) in self.a_c.lane(i) {
-                acc -= a * y[s * c + 1];
+                acc -= a * y[self.qi[c] + 1];
             }
-            dy[s * i + 1] = acc;
+            dy[self.qi[i] + 1] = acc;
         }
         let mut sticking_holding = false;
         let mut jenkins_slipping = false;
@@ -1176,7 +1244,7 @@ impl<L: FrictionLaw, E: Excitation> MechanicalSystem<L, E> {
                 _ => self.free_force(j, y),
             };
             for (r, m) in self.mw.lane(j) {
-                dy[s * r + 1] -= m * lam;
+                dy[self.qi[r] + 1] -= m * lam;
             }
         }
         if sticking_holding {
@@ -1187,11 +1255,11 @@ impl<L: FrictionLaw, E: Excitation> MechanicalSystem<L, E> {
                 }
                 let mut wa = 0.0;
                 for (d, c) in self.w.lane(j) {
-                    wa += c * dy[s * d + 1];
+                    wa += c * dy[self.qi[d] + 1];
                 }
                 let (lam, _) = self.holding_from(j, y, wa);
                 for (r, m) in self.mw.lane(j) {
-                    dy[s * r + 1] -= m * lam;
+                    dy[self.qi[r] + 1] -= m * lam;
                 }
             }
         }
@@ -1204,7 +1272,7 @@ impl<L: FrictionLaw, E: Excitation> MechanicalSystem<L, E> {
                 }
                 let mut udd = 0.0;
                 for (d, c) in self.w.lane(j) {
-                    udd += c * dy[s * d + 1];
+                    udd += c * dy[self.qi[d] + 1];
                 }
                 dy[self.slot[j]] =
                     self.slider_velocity(j, y, udd) - self.contacts[j].surface_velocity;
@@ -1245,15 +1313,14 @@ impl<L: FrictionLaw, E: Excitation> MechanicalSystem<L, E> {
     }
 
     fn jacobian_impl<J: JacobianSink + ?Sized>(&self, y: &[f64], jac: &mut J) {
-        let s = self.stride;
         jac.zero();
         for i in 0..self.n {
-            jac.add(s * i, s * i + 1, 1.0);
+            jac.add(self.qi[i], self.qi[i] + 1, 1.0);
             for (c, a) in self.a_k.lane(i) {
-                jac.add(s * i + 1, s * c, -a);
+                jac.add(self.qi[i] + 1, self.qi[c], -a);
             }
             for (c, a) in self.a_c.lane(i) {
-                jac.add(s * i + 1, s * c + 1, -a);
+                jac.add(self.qi[i] + 1, self.qi[c] + 1, -a);
             }
         }
         for j in 0..self.contacts.len() {
@@ -1270,7 +1337,7 @@ impl<L: FrictionLaw, E: Excitation> MechanicalSystem<L, E> {
                     let st = ContactState::sliding(self.u_dot(j, y)).with_z(y[zi]);
                     let p = c.law.partials(&st);
                     for (col, wc) in self.w.lane(j) {
-                        jac.add(zi, s * col + 1, wc * p.dzdot_dv);
+                        jac.add(zi, self.qi[col] + 1, wc * p.dzdot_dv);
                     }
                     jac.add(zi, zi, p.dzdot_dz);
                     (nl * p.df_dv, 0.0, Some((zi, nl * p.df_dz)))
@@ -1291,7 +1358,7 @@ impl<L: FrictionLaw, E: Excitation> MechanicalSystem<L, E> {
                     if m.abs() == 1.0 {
                         // ṡ = wᵀq̇ − λ̇/k_t: the λ̇ term (through ü) is left out
                         for (col, wc) in self.w.lane(j) {
-                            jac.add(self.slot[j], s * col + 1, wc);
+                            jac.add(self.slot[j], self.qi[col] + 1, wc);
                         }
                         (
                             nl * c.law.slip_coefficient(self.u_dot(j, y), m).1,
@@ -1307,14 +1374,14 @@ impl<L: FrictionLaw, E: Excitation> MechanicalSystem<L, E> {
             for (r, m) in self.mw.lane(j) {
                 for (col, wc) in self.w.lane(j) {
                     if dl_dv != 0.0 {
-                        jac.add(s * r + 1, s * col + 1, -(m * wc) * dl_dv);
+                        jac.add(self.qi[r] + 1, self.qi[col] + 1, -(m * wc) * dl_dv);
                     }
                     if dl_du != 0.0 {
-                        jac.add(s * r + 1, s * col, -(m * wc) * dl_du);
+                        jac.add(self.qi[r] + 1, self.qi[col], -(m * wc) * dl_du);
                     }
                 }
                 if let Some((e, d)) = own {
-                    jac.add(s * r + 1, e, -m * d);
+                    jac.add(self.qi[r] + 1, e, -m * d);
                 }
             }
         }
@@ -1323,7 +1390,6 @@ impl<L: FrictionLaw, E: Excitation> MechanicalSystem<L, E> {
     /// Dense Jacobian with the sticking holding-force contacts projected out:
     /// `∂λ_j/∂y = (w_jᵀ ∂a/∂y + rate ∂u̇_j/∂y) / μ_j`.
     fn project_holding(&self, t: f64, y: &[f64], jac: &mut DMatrix<f64>) {
-        let s = self.stride;
         for j in 0..self.contacts.len() {
             if self.kinds[j] != Kind::Holding || y[self.slot[j]] != STICK {
                 continue;
@@ -1334,15 +1400,15 @@ impl<L: FrictionLaw, E: Excitation> MechanicalSystem<L, E> {
             for col in 0..self.dim {
                 let mut r = 0.0;
                 for (d, c) in self.w.lane(j) {
-                    r += c * jac[(s * d + 1, col)];
-                    if col == s * d + 1 {
+                    r += c * jac[(self.qi[d] + 1, col)];
+                    if col == self.qi[d] + 1 {
                         r += self.stick_pull * c;
                     }
                 }
                 let dl = r / self.mu[j];
                 if dl != 0.0 {
                     for (row, m) in self.mw.lane(j) {
-                        jac[(s * row + 1, col)] -= m * dl;
+                        jac[(self.qi[row] + 1, col)] -= m * dl;
                     }
                 }
             }
@@ -1355,7 +1421,6 @@ impl<L: FrictionLaw, E: Excitation> MechanicalSystem<L, E> {
     /// difference of `g'`). The block Jacobian leaves it out (it couples
     /// dofs two apart).
     fn slider_rows(&self, t: f64, y: &[f64], jac: &mut DMatrix<f64>) {
-        let s = self.stride;
         for j in 0..self.contacts.len() {
             if self.kinds[j] != Kind::Jenkins || y[self.slot[j] + 1].abs() != 1.0 {
                 continue;
@@ -1379,12 +1444,12 @@ impl<L: FrictionLaw, E: Excitation> MechanicalSystem<L, E> {
             for col in 0..self.dim {
                 let mut dudd = 0.0;
                 for (d, w) in self.w.lane(j) {
-                    dudd += w * jac[(s * d + 1, col)];
+                    dudd += w * jac[(self.qi[d] + 1, col)];
                 }
                 jac[(row, col)] -= scale * df * dudd;
             }
             for (d, w) in self.w.lane(j) {
-                jac[(row, s * d + 1)] -= scale * ddf * udd * w;
+                jac[(row, self.qi[d] + 1)] -= scale * ddf * udd * w;
             }
         }
     }
@@ -1458,10 +1523,9 @@ impl<L: FrictionLaw, E: Excitation> MechanicalSystem<L, E> {
     /// `|wᵀ a_struct| + μ_j N f_s`, time scale `1/ρ`) — `Belt`'s rule.
     fn velocity_noise(&self, j: usize, t: f64, y: &[f64]) -> f64 {
         let c = &self.contacts[j];
-        let s = self.stride;
         let (mut vq, mut a) = (0.0, 0.0);
         for (d, w) in self.w.lane(j) {
-            vq += (w * y[s * d + 1]).abs();
+            vq += (w * y[self.qi[d] + 1]).abs();
             a += w * self.structural_acceleration(d, t, y);
         }
         let a = a.abs() + self.mu[j] * c.normal_load * c.law.static_coefficient();
@@ -1471,16 +1535,15 @@ impl<L: FrictionLaw, E: Excitation> MechanicalSystem<L, E> {
 
     /// Row `r` of `q̈` from the structure and the excitation alone.
     fn structural_acceleration(&self, r: usize, t: f64, y: &[f64]) -> f64 {
-        let s = self.stride;
         let mut acc = 0.0;
         for (k, g) in self.g_rows.lane(r) {
             acc += g * self.excitation.force(t, k);
         }
         for (c, a) in self.a_k.lane(r) {
-            acc -= a * y[s * c];
+            acc -= a * y[self.qi[c]];
         }
         for (c, a) in self.a_c.lane(r) {
-            acc -= a * y[s * c + 1];
+            acc -= a * y[self.qi[c] + 1];
         }
         acc
     }
@@ -1488,7 +1551,6 @@ impl<L: FrictionLaw, E: Excitation> MechanicalSystem<L, E> {
     /// Projects `q̇` onto `u̇_j = 0` in the metric of `M` (`q̇ −= M⁻¹w_j u̇_j/μ_j`;
     /// exactly `q̇_d = −v/w_d` for a one-dof direction with a lumped mass).
     fn project_velocity(&self, j: usize, y: &mut [f64]) {
-        let s = self.stride;
         let v = self.u_dot(j, y);
         let mut w = self.w.lane(j);
         let mut mw = self.mw.lane(j);
@@ -1496,13 +1558,13 @@ impl<L: FrictionLaw, E: Excitation> MechanicalSystem<L, E> {
             (w.next(), w.next(), mw.next(), mw.next())
         {
             if r == d {
-                y[s * d + 1] = -self.contacts[j].surface_velocity / wd;
+                y[self.qi[d] + 1] = -self.contacts[j].surface_velocity / wd;
                 return;
             }
         }
         let k = v / self.mu[j];
         for (r, m) in self.mw.lane(j) {
-            y[s * r + 1] -= m * k;
+            y[self.qi[r] + 1] -= m * k;
         }
     }
 
@@ -1682,11 +1744,13 @@ impl<L: FrictionLaw, E: Excitation> OdeJacobian for MechanicalSystem<L, E> {
         }
         self.slider_rows(t, y, jac);
     }
-    /// Block-(cyclic-)tridiagonal with one block per degree of freedom when
-    /// every coupling of `M⁻¹K`, `M⁻¹C` and of the contacts (`M⁻¹w_j` against
-    /// `w_j` and the contact's own entries) joins neighbouring dofs `i, i ± 1`
-    /// or the ring's corners `0, n − 1`, no holding-force law is present and
-    /// the block (state stride) is at most 4; dense otherwise.
+    /// Block-(cyclic-)tridiagonal with one block per cell of `g` consecutive
+    /// degrees of freedom when every coupling of `M⁻¹K`, `M⁻¹C` and of the
+    /// contacts (`M⁻¹w_j` against `w_j` and the contact's own entries) joins
+    /// dofs of the same or neighbouring cells, or the ring's corner cells
+    /// `0, n/g − 1`, no holding-force law is present and the block (the cell's
+    /// state entries) is at most [`MAX_BLOCK`]; dense otherwise. `g` is the
+    /// smallest admissible divisor of `n` (1: nearest-neighbour dofs).
     fn jacobian_structure(&self) -> JacobianStructure {
         self.structure
     }
@@ -1758,27 +1822,25 @@ impl<L: FrictionLaw, E: Excitation> FrictionSystem for MechanicalSystem<L, E> {
     }
     /// `½ q̇ᵀ M q̇ + ½ qᵀ K q`.
     fn mechanical_energy(&self, y: &[f64]) -> f64 {
-        let s = self.stride;
         let mut e = 0.0;
         for i in 0..self.n {
-            let (q, v) = (y[s * i], y[s * i + 1]);
+            let (q, v) = (y[self.qi[i]], y[self.qi[i] + 1]);
             for (c, m) in self.m_rows.lane(i) {
-                e += 0.5 * v * m * y[s * c + 1];
+                e += 0.5 * v * m * y[self.qi[c] + 1];
             }
             for (c, k) in self.k_rows.lane(i) {
-                e += 0.5 * q * k * y[s * c];
+                e += 0.5 * q * k * y[self.qi[c]];
             }
         }
         e
     }
     /// `fᵀ q̇ = (B F)ᵀ q̇`.
     fn input_power(&self, t: f64, y: &[f64]) -> f64 {
-        let s = self.stride;
         let mut p = 0.0;
         for k in 0..self.bodies {
             let mut bq = 0.0;
             for (r, b) in self.b_cols.lane(k) {
-                bq += b * y[s * r + 1];
+                bq += b * y[self.qi[r] + 1];
             }
             if bq != 0.0 {
                 p += self.excitation.force(t, k) * bq;
@@ -1788,12 +1850,11 @@ impl<L: FrictionLaw, E: Excitation> FrictionSystem for MechanicalSystem<L, E> {
     }
     /// `q̇ᵀ C q̇`.
     fn viscous_power(&self, y: &[f64]) -> f64 {
-        let s = self.stride;
         let mut p = 0.0;
         for i in 0..self.n {
-            let v = y[s * i + 1];
+            let v = y[self.qi[i] + 1];
             for (c, d) in self.c_rows.lane(i) {
-                p += v * d * y[s * c + 1];
+                p += v * d * y[self.qi[c] + 1];
             }
         }
         p

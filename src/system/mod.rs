@@ -25,7 +25,7 @@ mod structure;
 pub use chain::{Chain, ChainLayout, ChainParams, CyclicChain, Topology};
 pub use mechanical::{Contact, Matrices, MechanicalSystem};
 pub use single::{Belt, BeltContact, MassParams, Oscillator, OscillatorParams};
-pub use structure::{BlockTridiagonal, JacobianStructure};
+pub use structure::{BlockTridiagonal, JacobianStructure, MAX_BLOCK};
 
 use nalgebra::DMatrix;
 

@@ -12,6 +12,13 @@ use nalgebra::DMatrix;
 
 use crate::error::{Error, Result};
 
+/// Largest block size of a [`JacobianStructure::BlockTridiagonal`] that a
+/// system reports and that `integrate::BlockTridiagonalLu` factors: a cell of
+/// a chain, `q, q̇` of up to four degrees of freedom, or fewer with their
+/// contacts' internal entries (a blade and a contact node with a LuGre
+/// bristle: 5).
+pub const MAX_BLOCK: usize = 8;
+
 /// The sparsity structure of a system's Jacobian `∂F/∂y`, as reported by
 /// [`OdeJacobian::jacobian_structure`](super::OdeJacobian::jacobian_structure).
 ///
