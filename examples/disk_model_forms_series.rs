@@ -17,12 +17,16 @@
 //! cargo run --release --example disk_model_forms_series -- --quick   # 1-ND (b)–(d), shorter runs
 //! ```
 //!
-//! Cost: ~10× a LuGre run of the study per time unit (a dense 150×150 LU per
-//! Rodas step); long examples print progress on stderr.
+//! Runs on two threads, the cases first and the node-mass check last; the CSV
+//! is rewritten after every finished run (an interrupted run keeps what
+//! finished). Progress on stderr. The Jacobian is block-cyclic-tridiagonal
+//! (cells of a blade and its node, blocks of 5), so each Rodas step is `O(N)`.
 
 mod support;
 
-use rayon::prelude::*;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
+
 use stickslip::presets::SERIES_NODE_MASS;
 use support::disk::CASES;
 use support::model_forms::{self, Forcing, Form, Job, Lengths, Measured};
@@ -76,43 +80,84 @@ fn run() -> support::Result<()> {
             ..Job::new(Form::Series, Forcing::Pulses, 1, r)
         });
     }
-    eprintln!("form (iv): {} runs …", jobs.len());
-    let runs = jobs
-        .par_iter()
-        .map(|&j| {
-            let m = model_forms::run(j, &len)
-                .map_err(|e| format!("{} ND ω/Ω = {}: {e}", j.nd, j.ratio))?;
-            eprintln!(
-                "  (iv) m_n = {:.0e} {} ND ratio {:.3}: P = {:.4} [{:.4}, {:.4}], stick {:.3} \
-                 [{:.3}, {:.3}], cycles {}, k = {:?}, passive {}, {:.1} s",
-                j.node_mass,
-                j.nd,
-                j.ratio,
-                m.power_mean(),
-                m.power_min(),
-                m.power_max(),
-                m.stick_mean(),
-                m.stick_range().0,
-                m.stick_range().1,
-                m.cycles,
-                m.strobe_period,
-                m.passive,
-                m.seconds
-            );
-            Ok(m)
-        })
-        .collect::<Result<Vec<Measured>, String>>()?;
+    eprintln!("form (iv): {} runs on 2 threads, in this order …", jobs.len());
     let mut header: Vec<&str> = model_forms::HEADER.to_vec();
     header.extend(["node_mass", "transient", "record_periods"]);
-    let rows: Vec<Vec<f64>> = runs
-        .iter()
-        .map(|m| {
-            let mut r = m.row();
-            r.extend([m.job.node_mass, len.transient, len.record_periods as f64]);
-            r
-        })
+    // a queue taken in order by two threads (the cases first, the node-mass
+    // check last); the CSV is rewritten after every finished run, so that an
+    // interrupted run leaves the runs that finished
+    let next = AtomicUsize::new(0);
+    let done: Mutex<Vec<Option<Measured>>> = Mutex::new(vec![None; jobs.len()]);
+    let failed: Mutex<Option<String>> = Mutex::new(None);
+    let write = |runs: &[Option<Measured>]| -> support::Result<()> {
+        let rows: Vec<Vec<f64>> = runs
+            .iter()
+            .flatten()
+            .map(|m| {
+                let mut r = m.row();
+                r.extend([m.job.node_mass, len.transient, len.record_periods as f64]);
+                r
+            })
+            .collect();
+        cli.save_csv("disk_model_forms_series_cases.csv", &header, &rows)?;
+        Ok(())
+    };
+    std::thread::scope(|scope| {
+        for _ in 0..2 {
+            scope.spawn(|| loop {
+                let k = next.fetch_add(1, Ordering::SeqCst);
+                let Some(&j) = jobs.get(k) else { break };
+                if failed.lock().map(|f| f.is_some()).unwrap_or(true) {
+                    break;
+                }
+                eprintln!(
+                    "  start {k}: m_n = {:.0e} {} ND ratio {:.3}",
+                    j.node_mass, j.nd, j.ratio
+                );
+                match model_forms::run(j, &len) {
+                    Ok(m) => {
+                        eprintln!(
+                            "  (iv) m_n = {:.0e} {} ND ratio {:.3}: P = {:.4} [{:.4}, {:.4}], \
+                             stick {:.3} [{:.3}, {:.3}], cycles {}, k = {:?}, passive {}, {:.1} s",
+                            j.node_mass,
+                            j.nd,
+                            j.ratio,
+                            m.power_mean(),
+                            m.power_min(),
+                            m.power_max(),
+                            m.stick_mean(),
+                            m.stick_range().0,
+                            m.stick_range().1,
+                            m.cycles,
+                            m.strobe_period,
+                            m.passive,
+                            m.seconds
+                        );
+                        if let Ok(mut d) = done.lock() {
+                            d[k] = Some(m);
+                            if let Err(e) = write(&d) {
+                                eprintln!("  cannot write the CSV: {e}");
+                            }
+                        }
+                    }
+                    Err(e) => {
+                        if let Ok(mut f) = failed.lock() {
+                            *f = Some(format!("{} ND ω/Ω = {}: {e}", j.nd, j.ratio));
+                        }
+                    }
+                }
+            });
+        }
+    });
+    if let Some(e) = failed.into_inner().map_err(|_| "a worker panicked")? {
+        return Err(e.into());
+    }
+    let runs: Vec<Measured> = done
+        .into_inner()
+        .map_err(|_| "a worker panicked")?
+        .into_iter()
+        .flatten()
         .collect();
-    cli.save_csv("disk_model_forms_series_cases.csv", &header, &rows)?;
     for nd in [1, 2] {
         let sub: Vec<(char, f64)> = runs
             .iter()

@@ -6,12 +6,15 @@
 //! machine is shared; the ratio of medians from one run is what counts).
 //!
 //! ```text
-//! cargo run --release --example series_lugre_cost -- [--t-end 2] [--repeat 3]
+//! cargo run --release --example series_lugre_cost -- [--t-end 20] [--repeat 3]
+//! cargo run --release --example series_lugre_cost -- --solver block|dense   # one solver only
 //! ```
 //!
 //! Prints one line per run and a JSON line: median wall time per accepted
 //! step of each solver, their ratio dense/block, the step counts and the
-//! relative difference of the final states.
+//! relative difference of the final states. On a loaded machine wall time
+//! is mostly waiting: `--solver block` and `--solver dense` run one solver
+//! only, to be timed as processes (`/usr/bin/time -f %U`, CPU seconds).
 
 use std::process::ExitCode;
 use std::time::Instant;
@@ -26,16 +29,26 @@ fn median(v: &mut [f64]) -> f64 {
 }
 
 fn run() -> Result<(), String> {
-    let mut t_end = 2.0;
+    let mut t_end: f64 = 20.0;
     let mut repeat = 3usize;
+    let mut only: Option<LinearSolver> = None;
     let mut it = std::env::args().skip(1);
     while let Some(flag) = it.next() {
         let mut value = || it.next().ok_or_else(|| format!("{flag} needs a value"));
         match flag.as_str() {
             "--t-end" => t_end = value()?.parse().map_err(|e| format!("--t-end: {e}"))?,
             "--repeat" => repeat = value()?.parse().map_err(|e| format!("--repeat: {e}"))?,
+            "--solver" => {
+                only = Some(match value()?.as_str() {
+                    "block" => LinearSolver::Auto,
+                    "dense" => LinearSolver::Dense,
+                    other => return Err(format!("--solver block|dense, not `{other}`")),
+                })
+            }
             "-h" | "--help" => {
-                println!("series_lugre_cost [--t-end T (2)] [--repeat K (3)]");
+                println!(
+                    "series_lugre_cost [--t-end T (20)] [--repeat K (3)] [--solver block|dense]"
+                );
                 return Ok(());
             }
             other => return Err(format!("unknown argument `{other}`")),
@@ -44,7 +57,7 @@ fn run() -> Result<(), String> {
     if !(t_end > 0.0 && t_end.is_finite()) || repeat == 0 {
         return Err("--t-end must be positive and --repeat at least 1".into());
     }
-    // 1-ND case (b) of the study, its tolerances (examples/support/model_forms.rs)
+    // 1-ND case (c) of the study, its tolerances (examples/support/model_forms.rs)
     let sys = presets::disk_series_lugre(1, 0.56, SERIES_NODE_MASS).map_err(|e| e.to_string())?;
     let tol = Tolerances::new(1e-7, 1e-9).map_err(|e| e.to_string())?;
     let y0 = sys.rest_state();
@@ -52,7 +65,7 @@ fn run() -> Result<(), String> {
     let (mut block_t, mut dense_t) = (Vec::new(), Vec::new());
     let (mut steps, mut diff) = ((0, 0), 0.0);
     for k in 0..repeat {
-        let mut per_step = |solver: LinearSolver| -> Result<(f64, usize, Vec<f64>), String> {
+        let per_step = |solver: LinearSolver| -> Result<(f64, usize, Vec<f64>), String> {
             let mut rodas = Rodas5p::new(tol).with_linear_solver(solver);
             let start = Instant::now();
             let traj = solve(&sys, &mut rodas, &y0, (0.0, t_end), &opts)
@@ -66,6 +79,11 @@ fn run() -> Result<(), String> {
             );
             Ok((secs / n as f64, n, traj.last_state().unwrap_or(&[]).to_vec()))
         };
+        if let Some(solver) = only {
+            let (t, n, _) = per_step(solver)?;
+            println!("{{\"solver\": \"{solver:?}\", \"steps\": {n}, \"us_per_step_wall\": {:.2}}}", 1e6 * t);
+            continue;
+        }
         let (tb, nb, yb) = per_step(LinearSolver::Auto)?;
         let (td, nd, yd) = per_step(LinearSolver::Dense)?;
         block_t.push(tb);
@@ -78,6 +96,9 @@ fn run() -> Result<(), String> {
             .map(|(a, b)| (a - b).abs())
             .fold(0.0, f64::max)
             / scale;
+    }
+    if only.is_some() {
+        return Ok(());
     }
     let (b, d) = (median(&mut block_t), median(&mut dense_t));
     println!(

@@ -26,7 +26,7 @@ use stickslip::system::{
 
 type Series = MechanicalSystem<LuGre, RampedHalfSine>;
 
-/// Form (iv), 1 ND, case (b) (`ω = 0.56 Ω_1ND,open`), the study's node mass.
+/// Form (iv), 1 ND, case (c) (`ω = 0.56 Ω_1ND,open`), the study's node mass.
 fn series() -> Series {
     presets::disk_series_lugre(1, 0.56, SERIES_NODE_MASS).expect("series ring")
 }
@@ -175,8 +175,10 @@ fn cells_are_the_smallest_divisor_that_bands_the_couplings() -> Result<()> {
     let s = chain(12, 2, 0)?;
     assert_eq!(block(&s), Some((4, 6, false)));
     assert_eq!((s.position_index(3), s.velocity_index(3)), (6, 7));
-    // 9 dofs: 2 does not divide 9, cells of 3
-    assert_eq!(block(&chain(9, 2, 0)?), Some((6, 3, false)));
+    // 15 dofs: 2 does not divide 15, cells of 3
+    assert_eq!(block(&chain(15, 2, 0)?), Some((6, 5, false)));
+    // 9 dofs: three cells of 3 would hold every block; the dense layout
+    assert_eq!(block(&chain(9, 2, 0)?), None);
     // a LuGre z per contact on dofs 0..3: the cell of dofs 0, 1 carries two
     let s = chain(12, 2, 3)?;
     assert_eq!(block(&s), Some((6, 6, false)));
@@ -187,9 +189,9 @@ fn cells_are_the_smallest_divisor_that_bands_the_couplings() -> Result<()> {
     // except 5 (stride 10 > MAX_BLOCK): the dense layout
     assert_eq!(block(&chain(10, 3, 0)?), None);
     assert_eq!(chain(10, 3, 0)?.dim(), 20);
-    // reach 5 in 12 dofs: cells of 2 or 3 skip a cell; three cells of 4 are
-    // all neighbours or corners of a ring (every block present)
-    assert_eq!(block(&chain(12, 5, 0)?), Some((8, 3, true)));
+    // reach 5 in 12 dofs: cells of 2 or 3 skip a cell, three cells of 4 are
+    // too few (every block present); dense
+    assert_eq!(block(&chain(12, 5, 0)?), None);
     // reach 9 in 16 dofs: cells of 2 or 4 skip a cell (not a corner); dense
     assert_eq!(block(&chain(16, 9, 0)?), None);
     Ok(())
@@ -302,7 +304,7 @@ fn cell_and_dense_layouts_give_the_same_rodas5p_trajectory() -> Result<()> {
     let tol = Tolerances::new(1e-8, 1e-10)?;
     compare_runs(|| Rodas5p::new(tol), "Rodas5p", 1e-10)?;
     // fixed steps: no step-size control to amplify rounding
-    compare_runs(|| Rodas5p::fixed_step(2e-4).expect("step"), "Rodas5p fixed", 1e-11)
+    compare_runs(|| Rodas5p::fixed_step(1e-3).expect("step"), "Rodas5p fixed", 1e-11)
 }
 
 #[test]

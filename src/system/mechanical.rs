@@ -74,6 +74,10 @@ use crate::friction::{ContactState, FrictionLaw};
 /// matrices are stored dense: `3 · 4096²` doubles are 400 MB).
 pub const MAX_DOFS: usize = 4096;
 
+/// Fewest cells of `g ≥ 2` degrees of freedom for the cell layout: with two or
+/// three cells every block of a (cyclic) block-tridiagonal matrix is present.
+const MIN_CELLS: usize = 4;
+
 /// Mode entries of the state (stored as `f64`).
 const SLIP_POSITIVE: f64 = 1.0;
 const SLIP_NEGATIVE: f64 = -1.0;
@@ -916,7 +920,9 @@ impl<L: FrictionLaw, E: Excitation> MechanicalSystem<L, E> {
     /// corners are used, `None` for the dense layout (a holding-force law, or
     /// no admissible `g`). `g = 1` whenever the per-dof band fits (its layout
     /// is kept even when its stride exceeds [`MAX_BLOCK`]); otherwise the
-    /// smallest `g ≥ 2` dividing `n`, with at least two cells, whose cell stride
+    /// smallest `g ≥ 2` dividing `n`, with at least [`MIN_CELLS`] cells (with
+    /// fewer, every block of a ring is present: nothing to gain over the
+    /// dense layout), whose cell stride
     /// `2g + (entries of the contacts anchored in the cell)` is at most
     /// [`MAX_BLOCK`].
     fn cell_layout(&self) -> Option<(usize, bool)> {
@@ -928,7 +934,7 @@ impl<L: FrictionLaw, E: Excitation> MechanicalSystem<L, E> {
             return Some((1, corner));
         }
         (2..=MAX_BLOCK / 2)
-            .filter(|&g| n % g == 0 && n / g >= 2)
+            .filter(|&g| n % g == 0 && n / g >= MIN_CELLS)
             .filter(|&g| {
                 let mut per_cell = vec![0usize; n / g];
                 for (j, c) in self.contacts.iter().enumerate() {
