@@ -80,7 +80,10 @@ fn run() -> support::Result<()> {
             ..Job::new(Form::Series, Forcing::Pulses, 1, r)
         });
     }
-    eprintln!("form (iv): {} runs on 2 threads, in this order …", jobs.len());
+    eprintln!(
+        "form (iv): {} runs on 2 threads, in this order …",
+        jobs.len()
+    );
     let mut header: Vec<&str> = model_forms::HEADER.to_vec();
     header.extend(["node_mass", "transient", "record_periods"]);
     // a queue taken in order by two threads (the cases first, the node-mass

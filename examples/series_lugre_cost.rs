@@ -68,8 +68,8 @@ fn run() -> Result<(), String> {
         let per_step = |solver: LinearSolver| -> Result<(f64, usize, Vec<f64>), String> {
             let mut rodas = Rodas5p::new(tol).with_linear_solver(solver);
             let start = Instant::now();
-            let traj = solve(&sys, &mut rodas, &y0, (0.0, t_end), &opts)
-                .map_err(|e| e.to_string())?;
+            let traj =
+                solve(&sys, &mut rodas, &y0, (0.0, t_end), &opts).map_err(|e| e.to_string())?;
             let secs = start.elapsed().as_secs_f64();
             let n = traj.stats.accepted;
             eprintln!(
@@ -77,11 +77,18 @@ fn run() -> Result<(), String> {
                 secs,
                 1e6 * secs / n as f64
             );
-            Ok((secs / n as f64, n, traj.last_state().unwrap_or(&[]).to_vec()))
+            Ok((
+                secs / n as f64,
+                n,
+                traj.last_state().unwrap_or(&[]).to_vec(),
+            ))
         };
         if let Some(solver) = only {
             let (t, n, _) = per_step(solver)?;
-            println!("{{\"solver\": \"{solver:?}\", \"steps\": {n}, \"us_per_step_wall\": {:.2}}}", 1e6 * t);
+            println!(
+                "{{\"solver\": \"{solver:?}\", \"steps\": {n}, \"us_per_step_wall\": {:.2}}}",
+                1e6 * t
+            );
             continue;
         }
         let (tb, nb, yb) = per_step(LinearSolver::Auto)?;

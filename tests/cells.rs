@@ -52,7 +52,9 @@ fn permuted(sys: &Series, perm: &[usize]) -> Series {
             Contact::new(dir, ct.normal_load(), *ct.law()).expect("contact")
         })
         .collect();
-    let b = sys.load_distribution().expect("the ring loads the blades only");
+    let b = sys
+        .load_distribution()
+        .expect("the ring loads the blades only");
     let mut bp = DMatrix::zeros(n, b.ncols());
     for i in 0..n {
         for j in 0..b.ncols() {
@@ -143,24 +145,30 @@ fn series_ring_is_banded_in_cells_of_a_blade_and_its_node() {
 #[test]
 fn cells_are_the_smallest_divisor_that_bands_the_couplings() -> Result<()> {
     // springs to the first and second neighbour of an open chain of n dofs
-    let chain = |n: usize, reach: usize, contacts: usize| -> Result<MechanicalSystem<LuGre, Zero>> {
-        let mut k = Vec::new();
-        for i in 0..n {
-            k.push((i, i, 1.0));
-            for d in 1..=reach {
-                if i + d < n {
-                    k.extend([(i, i, 0.1), (i + d, i + d, 0.1), (i, i + d, -0.1), (i + d, i, -0.1)]);
+    let chain =
+        |n: usize, reach: usize, contacts: usize| -> Result<MechanicalSystem<LuGre, Zero>> {
+            let mut k = Vec::new();
+            for i in 0..n {
+                k.push((i, i, 1.0));
+                for d in 1..=reach {
+                    if i + d < n {
+                        k.extend([
+                            (i, i, 0.1),
+                            (i + d, i + d, 0.1),
+                            (i, i + d, -0.1),
+                            (i + d, i, -0.1),
+                        ]);
+                    }
                 }
             }
-        }
-        let m: Vec<_> = (0..n).map(|i| (i, i, 1.0)).collect();
-        let c: Vec<_> = (0..n).map(|i| (i, i, 0.02)).collect();
-        let law = LuGre::new(Stribeck::new(0.4, 0.3, 0.1, 2.0)?, 1e4, 100.0, 0.0)?;
-        let cs = (0..contacts)
-            .map(|i| Contact::between(i, i + 1, 1.0, law))
-            .collect::<Result<Vec<_>>>()?;
-        MechanicalSystem::new(Matrices::from_triplets(n, &m, &c, &k)?, cs, Zero)
-    };
+            let m: Vec<_> = (0..n).map(|i| (i, i, 1.0)).collect();
+            let c: Vec<_> = (0..n).map(|i| (i, i, 0.02)).collect();
+            let law = LuGre::new(Stribeck::new(0.4, 0.3, 0.1, 2.0)?, 1e4, 100.0, 0.0)?;
+            let cs = (0..contacts)
+                .map(|i| Contact::between(i, i + 1, 1.0, law))
+                .collect::<Result<Vec<_>>>()?;
+            MechanicalSystem::new(Matrices::from_triplets(n, &m, &c, &k)?, cs, Zero)
+        };
     let block = |s: &MechanicalSystem<LuGre, Zero>| match s.jacobian_structure() {
         JacobianStructure::BlockTridiagonal {
             block,
@@ -256,11 +264,7 @@ fn cell_layout_gives_the_right_hand_side_and_jacobian_of_the_dense_layout() {
 }
 
 /// `sys` and its permutation `p` integrated over `span` by `make()`.
-fn compare_runs<I: Integrator<Series>>(
-    make: impl Fn() -> I,
-    what: &str,
-    bound: f64,
-) -> Result<()> {
+fn compare_runs<I: Integrator<Series>>(make: impl Fn() -> I, what: &str, bound: f64) -> Result<()> {
     let sys = series();
     let perm = blades_then_nodes(60);
     let p = permuted(&sys, &perm);
@@ -304,7 +308,11 @@ fn cell_and_dense_layouts_give_the_same_rodas5p_trajectory() -> Result<()> {
     let tol = Tolerances::new(1e-8, 1e-10)?;
     compare_runs(|| Rodas5p::new(tol), "Rodas5p", 1e-10)?;
     // fixed steps: no step-size control to amplify rounding
-    compare_runs(|| Rodas5p::fixed_step(1e-3).expect("step"), "Rodas5p fixed", 1e-11)
+    compare_runs(
+        || Rodas5p::fixed_step(1e-3).expect("step"),
+        "Rodas5p fixed",
+        1e-11,
+    )
 }
 
 #[test]
@@ -337,7 +345,14 @@ fn lcg(state: &mut u64) -> f64 {
 fn block_lu_of_blocks_5_to_8_matches_nalgebra_dense_lu() -> Result<()> {
     assert_eq!(MAX_BLOCK, 8);
     for b in 5..=MAX_BLOCK {
-        for (n, cyclic) in [(1, false), (2, false), (7, false), (3, true), (4, true), (30, true)] {
+        for (n, cyclic) in [
+            (1, false),
+            (2, false),
+            (7, false),
+            (3, true),
+            (4, true),
+            (30, true),
+        ] {
             let mut seed = 1000 + (10 * b + n) as u64;
             let mut a = BlockTridiagonal::new(b, n, cyclic)?;
             let dim = a.dim();
@@ -352,13 +367,8 @@ fn block_lu_of_blocks_5_to_8_matches_nalgebra_dense_lu() -> Result<()> {
             let shift = 3.0 * b as f64 + 1.0;
             let mut lu = BlockTridiagonalLu::new(a.structure())?;
             lu.factor_shifted(shift, &a)?;
-            let m = DMatrix::from_fn(dim, dim, |r, c| {
-                if r == c {
-                    shift
-                } else {
-                    0.0
-                }
-            }) - a.to_dense();
+            let m =
+                DMatrix::from_fn(dim, dim, |r, c| if r == c { shift } else { 0.0 }) - a.to_dense();
             let rhs: Vec<f64> = (0..dim).map(|_| lcg(&mut seed)).collect();
             let want = m
                 .clone()
@@ -376,11 +386,13 @@ fn block_lu_of_blocks_5_to_8_matches_nalgebra_dense_lu() -> Result<()> {
         }
     }
     // above MAX_BLOCK: refused
-    assert!(BlockTridiagonalLu::new(JacobianStructure::BlockTridiagonal {
-        block: MAX_BLOCK + 1,
-        blocks: 4,
-        cyclic: true
-    })
-    .is_err());
+    assert!(
+        BlockTridiagonalLu::new(JacobianStructure::BlockTridiagonal {
+            block: MAX_BLOCK + 1,
+            blocks: 4,
+            cyclic: true
+        })
+        .is_err()
+    );
     Ok(())
 }

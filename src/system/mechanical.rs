@@ -834,8 +834,7 @@ impl<L: FrictionLaw, E: Excitation> MechanicalSystem<L, E> {
                 used[a] += self.kinds[j].entries();
             }
             self.dim = self.stride * cells;
-            self.structure = if self.stride <= MAX_BLOCK && cells >= 2 && (cells >= 3 || !corner)
-            {
+            self.structure = if self.stride <= MAX_BLOCK && cells >= 2 && (cells >= 3 || !corner) {
                 JacobianStructure::BlockTridiagonal {
                     block: self.stride,
                     blocks: cells,
@@ -934,7 +933,7 @@ impl<L: FrictionLaw, E: Excitation> MechanicalSystem<L, E> {
             return Some((1, corner));
         }
         (2..=MAX_BLOCK / 2)
-            .filter(|&g| n % g == 0 && n / g >= MIN_CELLS)
+            .filter(|&g| n.is_multiple_of(g) && n / g >= MIN_CELLS)
             .filter(|&g| {
                 let mut per_cell = vec![0usize; n / g];
                 for (j, c) in self.contacts.iter().enumerate() {
