@@ -99,6 +99,18 @@ fn no_allocation_per_step_after_warm_up() -> Result<()> {
     let (n, t) = allocations_while_stepping(&b30, &mut dopri, 100, 20_000)?;
     assert_eq!(n, 0, "Dopri5 allocated {n} times up to t = {t}");
 
+    // the series-LuGre ring of model form (iv): cells of two dofs (blade,
+    // node), block LU of 5 × 5 blocks
+    {
+        let series = stickslip::presets::disk_series_lugre(1, 0.56, 1e-3)?;
+        let mut r5 = Rodas5p::new(tol);
+        let (n, t) = allocations_while_stepping(&series, &mut r5, 100, 1000)?;
+        assert!(r5.uses_block_solver());
+        assert_eq!(
+            n, 0,
+            "Rodas5p on the series ring (cells of 2 dofs) allocated {n} times up to t = {t}"
+        );
+    }
     // a 200-dof dense reduced model with 10 Jenkins contacts: whole `solve`
     // runs (guards located, modes switched) allocate as often over a long
     // span as over a short one, i.e. nothing per step or per mode switch
@@ -159,18 +171,6 @@ fn no_allocation_per_step_after_warm_up() -> Result<()> {
             0,
             "Rodas4Variational allocated {n} times up to t = {}",
             rv.t()
-        );
-    }
-    // the series-LuGre ring of model form (iv): cells of two dofs (blade,
-    // node), block LU of 5 × 5 blocks
-    {
-        let series = stickslip::presets::disk_series_lugre(1, 0.56, 1e-3)?;
-        let mut r5 = Rodas5p::new(tol);
-        let (n, t) = allocations_while_stepping(&series, &mut r5, 100, 1000)?;
-        assert!(r5.uses_block_solver());
-        assert_eq!(
-            n, 0,
-            "Rodas5p on the series ring (cells of 2 dofs) allocated {n} times up to t = {t}"
         );
     }
     // Rodas4 with the dense LU (the model has no block structure)
