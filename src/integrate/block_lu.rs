@@ -945,7 +945,7 @@ mod tests {
         assert!(BlockTridiagonalLu::new(JacobianStructure::Dense).is_err());
         assert!(
             BlockTridiagonalLu::new(JacobianStructure::BlockTridiagonal {
-                block: 5,
+                block: 9,
                 blocks: 4,
                 cyclic: false
             })
