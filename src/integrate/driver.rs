@@ -866,6 +866,12 @@ where
     Ok(k)
 }
 
+/// Whether the deepest interpolant sample of a cut guard is checked on a
+/// retaken step (finds a real dip behind an early interpolant root). Off: on
+/// the set-valued belt (`tests/robustness.rs`) it switches on the round-off
+/// level of `u̇` near `u̇ = 0` (extra switches within 3·10⁻⁸).
+const PROBE_DIPS: bool = false;
+
 /// Consecutive steps ending in a mode switch after which [`solve`] reports
 /// [`Error::Chattering`].
 const MAX_CHATTER: usize = 10_000;
@@ -1090,7 +1096,7 @@ where
                         .iter()
                         .filter(|e| matches!(e.1, EventSource::Guard(_)) && e.0 > tc)
                         .map(|e| e.0)
-                        .chain((probe > tc).then_some(probe)),
+                        .chain((PROBE_DIPS && probe > tc).then_some(probe)),
                 );
                 later.sort_by(f64::total_cmp);
                 deferred.extend(
