@@ -9,6 +9,8 @@ use stickslip::hb::{
 };
 use stickslip::prelude::*;
 
+mod common;
+
 type Hb<L> = HarmonicBalance<L, Zero>;
 
 /// `q̈ + 0.05 q̇ + q + 0.1 q³ = 0.18 cos Ωt` (NLvib, EXAMPLES/01_Duffing/Duffing.m:
@@ -25,35 +27,7 @@ fn duffing(h: usize, n_t: usize) -> Hb<Arctangent> {
 
 /// Central differences of the residual in X and Ω against the analytic Jacobian.
 fn check_jacobian<L: FrictionLaw>(hb: &mut Hb<L>, x: &[f64], omega: f64, tol: f64) {
-    let nu = hb.unknowns();
-    let mut fx = DMatrix::zeros(nu, nu);
-    let mut fp = vec![0.0; nu];
-    hb.jacobian(x, omega, &mut fx, &mut fp).unwrap();
-    let mut rp = vec![0.0; nu];
-    let mut rm = vec![0.0; nu];
-    let scale = fx.amax().max(1.0);
-    for k in 0..=nu {
-        let h = 1e-6;
-        let (mut xp, mut xm) = (x.to_vec(), x.to_vec());
-        let (mut op, mut om) = (omega, omega);
-        if k < nu {
-            xp[k] += h;
-            xm[k] -= h;
-        } else {
-            op += h;
-            om -= h;
-        }
-        hb.residual(&xp, op, &mut rp).unwrap();
-        hb.residual(&xm, om, &mut rm).unwrap();
-        for i in 0..nu {
-            let fd = (rp[i] - rm[i]) / (2.0 * h);
-            let an = if k < nu { fx[(i, k)] } else { fp[i] };
-            assert!(
-                (fd - an).abs() <= tol * scale,
-                "entry ({i}, {k}): finite difference {fd}, analytic {an}"
-            );
-        }
-    }
+    common::check_hb_jacobian(hb, x, omega, 1e-6, tol);
 }
 
 #[test]

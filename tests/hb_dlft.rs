@@ -10,6 +10,8 @@ use nalgebra::DMatrix;
 use stickslip::hb::{HarmonicBalance, HarmonicForcing, Harmonics, NewtonSettings};
 use stickslip::prelude::*;
 
+mod common;
+
 type Hb<E = Zero> = HarmonicBalance<CoulombStribeck, E>;
 
 /// `ẍ + c ẋ + x + λ = f cos Ωt` with a grounded Coulomb contact of limit force
@@ -58,34 +60,7 @@ fn dlft_jacobian_matches_finite_differences() {
         .enumerate()
         .map(|(i, v)| v + 1e-3 * (i as f64).sin())
         .collect();
-    let nu = hb.unknowns();
-    let mut fx = DMatrix::zeros(nu, nu);
-    let mut fp = vec![0.0; nu];
-    hb.jacobian(&x, w, &mut fx, &mut fp).unwrap();
-    let (mut rp, mut rm) = (vec![0.0; nu], vec![0.0; nu]);
-    let scale = fx.amax();
-    for k in 0..=nu {
-        let h = 1e-7;
-        let (mut xp, mut xm) = (x.clone(), x.clone());
-        let (mut op, mut om) = (w, w);
-        if k < nu {
-            xp[k] += h;
-            xm[k] -= h;
-        } else {
-            op += h;
-            om -= h;
-        }
-        hb.residual(&xp, op, &mut rp).unwrap();
-        hb.residual(&xm, om, &mut rm).unwrap();
-        for i in 0..nu {
-            let fd = (rp[i] - rm[i]) / (2.0 * h);
-            let an = if k < nu { fx[(i, k)] } else { fp[i] };
-            assert!(
-                (fd - an).abs() <= 1e-6 * scale,
-                "entry ({i}, {k}): finite difference {fd}, analytic {an}"
-            );
-        }
-    }
+    common::check_hb_jacobian(&mut hb, &x, w, 1e-7, 1e-6);
 }
 
 /// `u(τ) = Σ_h Q_c,h cos hτ + Q_s,h sin hτ` of dof 0 on a fine grid: its peak.
@@ -558,34 +533,7 @@ fn dlft_stribeck_jacobian_matches_finite_differences() {
         .enumerate()
         .map(|(i, v)| v + 1e-3 * (i as f64).sin())
         .collect();
-    let nu = hb.unknowns();
-    let mut fx = DMatrix::zeros(nu, nu);
-    let mut fp = vec![0.0; nu];
-    hb.jacobian(&x, w, &mut fx, &mut fp).unwrap();
-    let (mut rp, mut rm) = (vec![0.0; nu], vec![0.0; nu]);
-    let scale = fx.amax();
-    for k in 0..=nu {
-        let h = 1e-7;
-        let (mut xp, mut xm) = (x.clone(), x.clone());
-        let (mut op, mut om) = (w, w);
-        if k < nu {
-            xp[k] += h;
-            xm[k] -= h;
-        } else {
-            op += h;
-            om -= h;
-        }
-        hb.residual(&xp, op, &mut rp).unwrap();
-        hb.residual(&xm, om, &mut rm).unwrap();
-        for i in 0..nu {
-            let fd = (rp[i] - rm[i]) / (2.0 * h);
-            let an = if k < nu { fx[(i, k)] } else { fp[i] };
-            assert!(
-                (fd - an).abs() <= 1e-6 * scale,
-                "entry ({i}, {k}): finite difference {fd}, analytic {an}"
-            );
-        }
-    }
+    common::check_hb_jacobian(&mut hb, &x, w, 1e-7, 1e-6);
 }
 
 #[test]

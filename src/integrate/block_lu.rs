@@ -751,6 +751,28 @@ mod tests {
         }
     }
 
+    /// Eight random right-hand sides solved interleaved equal, bit for bit,
+    /// the same right-hand sides solved one at a time.
+    fn assert_interleaved_equals_single_solves(lu: &BlockTridiagonalLu, dim: usize, seed: u64) {
+        let mut seed = seed;
+        let cols: Vec<Vec<f64>> = (0..8)
+            .map(|_| (0..dim).map(|_| lcg(&mut seed)).collect())
+            .collect();
+        let mut x = vec![0.0; 8 * dim];
+        for (c, col) in cols.iter().enumerate() {
+            for (r, v) in col.iter().enumerate() {
+                x[r * 8 + c] = *v;
+            }
+        }
+        lu.solve_interleaved::<8>(&mut x, &mut vec![0.0; dim]);
+        for (c, col) in cols.iter().enumerate() {
+            let mut one = col.clone();
+            lu.solve(&mut one).expect("length");
+            let got: Vec<f64> = (0..dim).map(|r| x[r * 8 + c]).collect();
+            assert_eq!(one, got, "{:?}, column {c}", lu.structure());
+        }
+    }
+
     #[test]
     fn interleaved_right_hand_sides_are_bit_identical_to_single_solves() {
         for b in 1..=8 {
@@ -759,23 +781,7 @@ mod tests {
                 let mut lu = BlockTridiagonalLu::new(a.structure()).expect("structure");
                 lu.factor_shifted(6.0, &a).expect("regular");
                 let dim = b * n;
-                let mut seed = 5u64;
-                let cols: Vec<Vec<f64>> = (0..8)
-                    .map(|_| (0..dim).map(|_| lcg(&mut seed)).collect())
-                    .collect();
-                let mut x = vec![0.0; 8 * dim];
-                for (c, col) in cols.iter().enumerate() {
-                    for (r, v) in col.iter().enumerate() {
-                        x[r * 8 + c] = *v;
-                    }
-                }
-                lu.solve_interleaved::<8>(&mut x, &mut vec![0.0; dim]);
-                for (c, col) in cols.iter().enumerate() {
-                    let mut one = col.clone();
-                    lu.solve(&mut one).expect("length");
-                    let got: Vec<f64> = (0..dim).map(|r| x[r * 8 + c]).collect();
-                    assert_eq!(one, got, "b = {b}, n = {n}, cyclic = {cyclic}, column {c}");
-                }
+                assert_interleaved_equals_single_solves(&lu, dim, 5);
             }
         }
     }
@@ -908,23 +914,7 @@ mod tests {
             lu.factor_shifted(6.0, &a).expect("regular");
             assert!(lu.is_condensed());
             let dim = b * n;
-            let mut seed = 9u64;
-            let cols: Vec<Vec<f64>> = (0..8)
-                .map(|_| (0..dim).map(|_| lcg(&mut seed)).collect())
-                .collect();
-            let mut x = vec![0.0; 8 * dim];
-            for (c, col) in cols.iter().enumerate() {
-                for (r, v) in col.iter().enumerate() {
-                    x[r * 8 + c] = *v;
-                }
-            }
-            lu.solve_interleaved::<8>(&mut x, &mut vec![0.0; dim]);
-            for (c, col) in cols.iter().enumerate() {
-                let mut one = col.clone();
-                lu.solve(&mut one).expect("length");
-                let got: Vec<f64> = (0..dim).map(|r| x[r * 8 + c]).collect();
-                assert_eq!(one, got, "b = {b}, n = {n}, cyclic = {cyclic}, column {c}");
-            }
+            assert_interleaved_equals_single_solves(&lu, dim, 9);
         }
     }
 
