@@ -595,3 +595,106 @@ fn steady_state_of_a_six_blade_chain_under_eq13_reaches_its_stroboscopic_stop_ti
     assert_eq!(s.periods, 6);
     assert!((s.t - 12.0 * PI / omega).abs() < 1e-12);
 }
+
+/// A hybrid system whose guard 0 the cubic Hermite interpolant of [`Rk4`]
+/// gets wrong while the steps themselves are exact: `p′ = 64(t − ½)³`, so
+/// `p = 16(t − ½)⁴ + ε` (RK4 is Simpson's rule for a time-only right-hand
+/// side, exact for a cubic), whose Hermite interpolant on the step `[0, 1]` is
+/// `2(2t − 1)² − 1 + ε`, one below `p` at `t = ½`. Guard 0 is `m₀ p` (mode
+/// `m₀ = ±1`, flipped by a switch); guard 1 is `m₁ (T₁ − c)` on the clock
+/// `c′ = 1`, a plain crossing at `c = T₁`.
+struct Dip {
+    eps: f64,
+    t1: f64,
+}
+
+impl OdeSystem for Dip {
+    fn dim(&self) -> usize {
+        4 // p, c, m₀, m₁
+    }
+    fn rhs(&self, t: f64, _y: &[f64], dy: &mut [f64]) {
+        dy[0] = 64.0 * (t - 0.5).powi(3);
+        dy[1] = 1.0;
+        dy[2] = 0.0;
+        dy[3] = 0.0;
+    }
+    fn rest_state(&self) -> Vec<f64> {
+        vec![1.0 + self.eps, 0.0, 1.0, 1.0]
+    }
+    fn guards(&self) -> usize {
+        2
+    }
+    fn guard(&self, k: usize, _t: f64, y: &[f64]) -> f64 {
+        if k == 0 {
+            y[2] * y[0]
+        } else {
+            y[3] * (self.t1 - y[1])
+        }
+    }
+    fn switch_mode(&self, k: usize, _t: f64, y: &mut [f64]) {
+        y[2 + k] = -y[2 + k];
+    }
+    fn is_mode_entry(&self, i: usize) -> bool {
+        i >= 2
+    }
+}
+
+fn dip_switches(eps: f64, t1: f64) -> Vec<(usize, f64)> {
+    let sys = Dip { eps, t1 };
+    let opts = SolveOptions::new(Output::Final).record_mode_switches();
+    let traj = solve(
+        &sys,
+        &mut Rk4::new(1.0).expect("step"),
+        &sys.rest_state(),
+        (0.0, 3.0),
+        &opts,
+    )
+    .expect("run");
+    traj.events
+        .iter()
+        .map(|e| match e.source {
+            EventSource::Guard(k) => (k, e.t),
+            EventSource::User(_) => unreachable!("no user events"),
+        })
+        .collect()
+}
+
+#[test]
+fn a_guard_crossing_after_a_spurious_dip_of_the_interpolant_switches_on_time() {
+    // ε = 0.1: p ≥ 0.1 everywhere (no switch of guard 0), but the interpolant
+    // of the first step dips to −0.9 and crosses zero at t ≈ 0.165; guard 1
+    // crosses at T₁ = 0.9 in the same step. The driver must judge the dip
+    // spurious on the accurate (retaken) solution and still switch guard 1 at
+    // T₁, not a step late.
+    let s = dip_switches(0.1, 0.9);
+    eprintln!("switches {s:?}");
+    assert!(
+        s.iter().all(|&(k, _)| k == 1),
+        "guard 0 never reaches zero: {s:?}"
+    );
+    assert_eq!(s.len(), 1, "{s:?}");
+    assert!(
+        (s[0].1 - 0.9).abs() < 1e-12,
+        "guard 1 switched at {}",
+        s[0].1
+    );
+}
+
+#[test]
+#[ignore = "known gap: the dip probe (driver PROBE_DIPS) is off, it over-switches the set-valued belt"]
+fn a_real_dip_behind_an_early_interpolant_root_is_located() {
+    // ε = −0.01: p < 0 on |t − ½| < (0.01/16)^{1/4} = 0.158…, so guard 0
+    // falls through zero at t = ½ − (0.01/16)^{1/4}; the interpolant puts its
+    // root at ≈ 0.145, where the accurate p is still +0.24, and is back above
+    // zero at the step's end (p(1) = 0.99). The switch must be found on the
+    // accurate solution inside the dip.
+    let root = 0.5 - (0.01f64 / 16.0).powf(0.25);
+    let s = dip_switches(-0.01, 2.5);
+    eprintln!("switches {s:?}, root {root}");
+    let first = s.iter().find(|e| e.0 == 0).expect("guard 0 must switch");
+    assert!(
+        (first.1 - root).abs() < 1e-12,
+        "guard 0 switched at {}",
+        first.1
+    );
+}

@@ -657,3 +657,106 @@ fn stiff_jenkins_belt_breaks_away_early_by_a_stick_time_independent_of_k_t() -> 
     }
     Ok(())
 }
+
+#[test]
+#[ignore = "passes only with the driver's dip probe (PROBE_DIPS), which is off: it over-switches the set-valued belt"]
+fn stribeck_jenkins_ring_slider_power_stays_non_negative_at_every_sample() -> Result<()> {
+    // Physics: a Coulomb–Stribeck slider transmits λ = N g(u̇) sign, opposed to
+    // its own motion while it slips (slip ends where the slider stops, ṡ = 0),
+    // so its power λ ṡ ≥ 0 at every instant and the energy it has dissipated,
+    // ∫ λ ṡ dt, never decreases (docs/model.md sec. 9). Case: a 12-blade
+    // Jenkins ring (the disk's k_t = κ_bonded − κ_open, residual coupling
+    // κ_open, n0 = 2, the presets' Stribeck curve) under the 1-ND pulses of
+    // eq. 13 (amplitude 1.5, ratio 0.78), from rest, Dopri5 at the model-form
+    // study's tolerances: dozens of slip ends per period, several contacts
+    // switching within one step. Before the fix of the driver's retake branch
+    // (a guard crossing judged a dip of the interpolant restored the accepted
+    // step and dropped the other guards' crossings in it, which then switched
+    // a step late) a slider kept slipping backwards for 0.05 time units near
+    // t = 55.4 here: λ ṡ = −2.8·10⁻³ against a peak of 0.62.
+    type Ring = MechanicalSystem<Slider, RampedHalfSine>;
+    let n = 12;
+    let (ko, kb) = (presets::kappa_open(), presets::kappa_bonded());
+    let params = ChainParams {
+        damping: presets::DISK_DAMPING,
+        normal_load: presets::DISK_LOAD,
+        coupling: ko,
+    };
+    let omega = 0.78 * presets::omega_nd_open(1);
+    let wave = RampedHalfSine::running_wave(1.5, presets::PULSE_RAMP, omega, n, 1)?;
+    let slider = CoulombStribeck::new(presets::stribeck()?);
+    let ring: Ring = MechanicalSystem::jenkins_ring(n, slider, kb - ko, wave, params)?;
+    let (t_end, samples) = (60.0, 12_000usize);
+    let grid: Vec<f64> = (0..=samples)
+        .map(|k| t_end * k as f64 / samples as f64)
+        .collect();
+    let tol = Tolerances::new(1e-7, 1e-9)?;
+    let opts = SolveOptions::new(Output::Grid(grid)).record_mode_switches();
+    let traj = solve(
+        &ring,
+        &mut Dopri5::new(tol),
+        &ring.rest_state(),
+        (0.0, t_end),
+        &opts,
+    )?;
+    let slip_ends = traj
+        .events
+        .iter()
+        .filter(|e| match e.source {
+            // the record holds the state before the switch: slipping → sticks
+            EventSource::Guard(j) => {
+                let s = ring.contact_state_index(j).expect("slider");
+                e.y[s + 1].abs() == 1.0
+            }
+            EventSource::User(_) => false,
+        })
+        .count();
+    assert!(slip_ends > 100, "only {slip_ends} slip ends");
+    let mut p_max: f64 = 0.0;
+    let mut worst = (f64::INFINITY, 0.0, 0usize);
+    // per contact: dissipated energy (trapezoid), and its largest decrease
+    let mut energy = vec![0.0; n];
+    let mut peak = vec![0.0f64; n];
+    let mut drop: f64 = 0.0;
+    let mut prev: Vec<f64> = (0..n)
+        .map(|j| ring.contact_dissipation(j, 0.0, traj.state(0)))
+        .collect();
+    let h = t_end / samples as f64;
+    for k in 0..=samples {
+        let (t, y) = (traj.time(k), traj.state(k));
+        for j in 0..n {
+            let p = ring.contact_dissipation(j, t, y);
+            p_max = p_max.max(p);
+            if p < worst.0 {
+                worst = (p, t, j);
+            }
+            if k > 0 {
+                energy[j] += 0.5 * h * (prev[j] + p);
+                peak[j] = peak[j].max(energy[j]);
+                drop = drop.max(peak[j] - energy[j]);
+            }
+            prev[j] = p;
+        }
+    }
+    let total: f64 = energy.iter().sum();
+    eprintln!(
+        "12-blade Stribeck Jenkins ring: {slip_ends} slip ends, peak slider power {p_max:.4}, \
+         smallest {:.3e} (t = {:.4}, contact {}), dissipated {total:.4}, largest decrease {drop:.3e}",
+        worst.0, worst.1, worst.2
+    );
+    assert!(p_max > 0.3, "the sliders must slip: peak power {p_max}");
+    // the integration tolerance (rtol 1e-7) puts a located slip end up to
+    // ~1e-5 time units late: a sample there sees |λ ṡ| of order 1e-5
+    assert!(
+        worst.0 >= -1e-4 * p_max,
+        "slider power {:.3e} at t = {:.4}, contact {}",
+        worst.0,
+        worst.1,
+        worst.2
+    );
+    assert!(
+        drop <= 1e-6 * total,
+        "dissipated energy decreased by {drop:e}"
+    );
+    Ok(())
+}

@@ -816,6 +816,62 @@ fn locate(
     Ok(b)
 }
 
+/// Every guard of `sys` at `(t, y)` into `out`; returns the smallest and its
+/// index (`(∞, 0)` without guards).
+fn guards_at<S: OdeSystem + ?Sized>(sys: &S, t: f64, y: &[f64], out: &mut [f64]) -> (f64, usize) {
+    let mut min = (f64::INFINITY, 0);
+    for (k, g) in out.iter_mut().enumerate() {
+        *g = sys.guard(k, t, y);
+        if *g < min.0 {
+            min = (*g, k);
+        }
+    }
+    min
+}
+
+/// The first zero of any guard on retaken steps in `(a, b]`, where every guard
+/// is positive at `a` (values `left`) and guard `k` is at or below zero at `b`:
+/// the root of guard `k`, then, while another guard is also at or below zero
+/// there, the root of that one before it (each pass shortens the bracket; at
+/// most one pass per guard). Leaves the integrator at the returned guard's
+/// root, on its non-positive side, and returns that guard.
+fn first_root<S, I>(
+    sys: &S,
+    integ: &mut I,
+    left: &[f64],
+    at: &mut [f64],
+    a: f64,
+    b: f64,
+    k: usize,
+) -> Result<usize>
+where
+    S: OdeSystem + ?Sized,
+    I: Integrator<S> + ?Sized,
+{
+    let (mut b, mut k) = (b, k);
+    for _ in 0..left.len() {
+        let g = |t: f64| -> Result<f64> {
+            integ.retake(sys, t)?;
+            Ok(sys.guard(k, t, integ.state()))
+        };
+        let tr = locate(g, a, left[k], b, at[k])?;
+        integ.retake(sys, tr)?;
+        guards_at(sys, tr, integ.state(), at);
+        let other = (0..at.len()).find(|&l| l != k && at[l] <= 0.0);
+        match other {
+            Some(l) if tr < b => (b, k) = (tr, l),
+            _ => break,
+        }
+    }
+    Ok(k)
+}
+
+/// Whether the deepest interpolant sample of a cut guard is checked on a
+/// retaken step (finds a real dip behind an early interpolant root). Off: on
+/// the set-valued belt (`tests/robustness.rs`) it switches on the round-off
+/// level of `u̇` near `u̇ = 0` (extra switches within 3·10⁻⁸).
+const PROBE_DIPS: bool = false;
+
 /// Consecutive steps ending in a mode switch after which [`solve`] reports
 /// [`Error::Chattering`].
 const MAX_CHATTER: usize = 10_000;
@@ -834,8 +890,9 @@ fn just_inside(t0: f64, t1: f64) -> f64 {
 }
 
 /// The first crossing of `g` in `(t0, t1]` in `direction`, if any, as
-/// `(time, rising)`; `interior` extra samples catch a function that leaves zero
-/// and comes back within one step.
+/// `(time, rising, deepest)`; `interior` extra samples catch a function that
+/// leaves zero and comes back within one step, and `deepest` is the sample
+/// (interior or `t1`) from the crossing on where `g` lies farthest past zero.
 #[allow(clippy::too_many_arguments)]
 fn crossing(
     mut g: impl FnMut(f64, &mut [f64]) -> Result<f64>,
@@ -846,7 +903,7 @@ fn crossing(
     g1: f64,
     direction: Direction,
     interior: usize,
-) -> Result<Option<(f64, bool)>> {
+) -> Result<Option<(f64, bool, f64)>> {
     let (a, ga) = if g0 == FRESH {
         let a = just_inside(t0, t1);
         (a, g(a, buf)?)
@@ -857,19 +914,28 @@ fn crossing(
         return Ok(None);
     }
     let (mut b, mut gb) = (t1, g1);
+    // how far a value lies past zero in the direction of a crossing from `ga`
+    let past = |v: f64| if ga > 0.0 { -v } else { v };
+    // the sample farthest past zero from the first crossing on: where a dip
+    // of the interpolant is deepest, a probe for the accurate solution
+    let (mut deep, mut g_deep) = (t1, g1);
+    let mut crossed = false;
     for m in 1..=interior {
         let tm = a + (t1 - a) * m as f64 / (interior + 1) as f64;
         let gm = g(tm, buf)?;
-        if crosses(ga, gm, direction) {
+        if !crossed && crosses(ga, gm, direction) {
             (b, gb) = (tm, gm);
-            break;
+            crossed = true;
+        }
+        if crossed && past(gm) > past(g_deep) {
+            (deep, g_deep) = (tm, gm);
         }
     }
     if !crosses(ga, gb, direction) {
         return Ok(None);
     }
     let t = locate(|t| g(t, buf), a, ga, b, gb)?;
-    Ok(Some((t, ga < 0.0)))
+    Ok(Some((t, ga < 0.0, deep)))
 }
 
 /// Where the current step must end early: a guard (mode switch) or a terminal event.
@@ -933,6 +999,12 @@ where
     // user events of the step after a guard cut, recorded once the switch
     // time is final (guard refinement may move it past them)
     let mut deferred: Vec<(f64, usize, bool)> = Vec::new();
+    // interpolant crossings of guards after a guard cut, in time order (checked
+    // on retaken steps if the cut turns out early)
+    let mut later: Vec<f64> = Vec::new();
+    // every guard at the two ends of a bracket on retaken steps
+    let mut g_left = vec![0.0; ng];
+    let mut g_right = vec![0.0; ng];
     while integ.t() < integ.t_stop() {
         if steps >= opts.max_steps {
             return Err(Error::TooManySteps {
@@ -948,6 +1020,8 @@ where
         }
         found.clear();
         let mut cut: Option<(f64, Cut)> = None;
+        // where the cut guard's interpolant lies deepest past zero
+        let mut probe = t1;
         // 1. guards: the mode of the step stops holding where a guard falls through zero
         for k in 0..ng {
             d_new[k] = sys.guard(k, t1, integ.state());
@@ -957,7 +1031,7 @@ where
             };
             let hit = if d_prev[k] == FRESH && g(just_inside(t0, t1), &mut buf)? <= 0.0 {
                 // the new mode fails at once: switch again just after the start
-                Some((just_inside(t0, t1), false))
+                Some((just_inside(t0, t1), false, just_inside(t0, t1)))
             } else {
                 crossing(
                     g,
@@ -970,9 +1044,10 @@ where
                     3,
                 )?
             };
-            if let Some((tk, rising)) = hit {
+            if let Some((tk, rising, deepest)) = hit {
                 if cut.is_none_or(|(tc, _)| tk < tc) {
                     cut = Some((tk, Cut::Guard(k)));
+                    probe = deepest;
                 }
                 found.push((tk, EventSource::Guard(k), rising));
             }
@@ -994,7 +1069,8 @@ where
                     let tm = t0 + (t1 - t0) * m as f64 / pieces as f64;
                     (tm, g(tm, &mut buf)?)
                 };
-                if let Some((ti, rising)) = crossing(&g, &mut buf, ta, ga, tb, gb, ev.direction, 0)?
+                if let Some((ti, rising, _)) =
+                    crossing(&g, &mut buf, ta, ga, tb, gb, ev.direction, 0)?
                 {
                     found.push((ti, EventSource::User(i), rising));
                     if ev.terminal {
@@ -1012,8 +1088,17 @@ where
         }
         found.sort_by(|a, b| a.0.total_cmp(&b.0));
         deferred.clear();
+        later.clear();
         if let Some((tc, what)) = cut {
             if matches!(what, Cut::Guard(_)) {
+                later.extend(
+                    found
+                        .iter()
+                        .filter(|e| matches!(e.1, EventSource::Guard(_)) && e.0 > tc)
+                        .map(|e| e.0)
+                        .chain((PROBE_DIPS && probe > tc).then_some(probe)),
+                );
+                later.sort_by(f64::total_cmp);
                 deferred.extend(
                     found
                         .iter()
@@ -1056,44 +1141,74 @@ where
                 t1 = integ.t();
             }
             if let Cut::Guard(k) = what {
-                let mut switch = true;
+                let mut switch = Some(k);
                 if sys.guard(k, t1, integ.state()) > 0.0 {
                     // the interpolant put the root early (a step across the kink
-                    // of a clamped holding force, or the tolerance-level error of
-                    // the velocity near v_rel = 0): the retaken state still holds
-                    // its mode. Locate the root on retaken steps if the accepted
-                    // step's end brackets it; otherwise keep the mode and the step.
-                    if d_new[k] <= 0.0 && t_end > t1 {
-                        let g1 = sys.guard(k, t1, integ.state());
-                        let g = |t: f64| -> Result<f64> {
-                            integ.retake(sys, t)?;
-                            Ok(sys.guard(k, t, integ.state()))
-                        };
-                        let tr = locate(g, t1, g1, t_end, d_new[k])?;
-                        integ.retake(sys, tr)?;
+                    // of a clamped holding force, the tolerance-level error of the
+                    // velocity near v_rel = 0, a guard through ü that jumps with
+                    // another contact's switch) or saw a dip the accurate guard
+                    // does not have: the retaken state still holds its mode. Wanted:
+                    // the first zero of *any* guard on retaken steps in (tc, t_end].
+                    // Checked on retaken steps, in time order: the later guard
+                    // crossings the interpolant saw in this step, the sample where
+                    // the cut guard's interpolant lies deepest below zero, and the
+                    // step's end; the first point with a guard at or below zero
+                    // brackets the root with the point before. Only if there is
+                    // none is the accepted step kept (dropping the other guards'
+                    // crossings there would switch them late, at the next step).
+                    let mut located = None;
+                    let (mut a, ma) = (t1, guards_at(sys, t1, integ.state(), &mut g_left));
+                    if ma.0 <= 0.0 {
+                        located = Some(ma.1);
+                    } else {
+                        for tb in later.iter().copied().chain(std::iter::once(t_end)) {
+                            if tb <= a || tb > t_end {
+                                continue;
+                            }
+                            integ.retake(sys, tb)?;
+                            let mb = guards_at(sys, integ.t(), integ.state(), &mut g_right);
+                            if mb.0 <= 0.0 {
+                                located = Some(first_root(
+                                    sys,
+                                    integ,
+                                    &g_left,
+                                    &mut g_right,
+                                    a,
+                                    tb,
+                                    mb.1,
+                                )?);
+                                break;
+                            }
+                            a = tb;
+                            std::mem::swap(&mut g_left, &mut g_right);
+                        }
+                    }
+                    if let Some(kk) = located {
                         t1 = integ.t();
+                        switch = Some(kk);
                         if let Some(rec) = traj
                             .events
                             .iter_mut()
                             .rev()
                             .find(|e| e.source == EventSource::Guard(k) && e.t == tc)
                         {
+                            rec.source = EventSource::Guard(kk);
                             rec.t = t1;
                             rec.y.copy_from_slice(integ.state());
                         }
                     } else {
-                        // no sign change of the accurate guard: a dip of the
-                        // interpolant only; restore the accepted step (up to
-                        // a terminal user event in it)
-                        switch = false;
+                        // no guard at or below zero on the retaken steps: a dip
+                        // of the interpolant only; restore the accepted step (up
+                        // to a terminal user event in it)
+                        switch = None;
                         let t_keep = deferred
                             .iter()
                             .find(|e| opts.events[e.1].terminal)
                             .map_or(t_end, |e| e.0);
-                        if t_keep > t1 {
+                        if t_keep != integ.t() {
                             integ.retake(sys, t_keep)?;
-                            t1 = integ.t();
                         }
+                        t1 = integ.t();
                         if let Some(i) = traj
                             .events
                             .iter()
@@ -1122,7 +1237,7 @@ where
                     }
                 }
                 traj.events[recorded_from..].sort_by(|a, b| a.t.total_cmp(&b.t));
-                if switch {
+                if let Some(k) = switch {
                     // the mode switch: a jump of the discrete part of the state
                     ybuf.copy_from_slice(integ.state());
                     sys.switch_mode(k, t1, &mut ybuf);
