@@ -388,6 +388,27 @@ fn jenkins_reduced_vs_full(k: usize) -> Result<()> {
         );
     }
     assert!(red.periodic_defect < 1e-9, "{}", red.periodic_defect);
+    // the defect covers the continuous entries; the modes of two blades that
+    // R = P^{N/g} maps onto each other may differ only where both sliders sit
+    // on the slip limit |λ| = k_t (u − s) = N f_s at t0 (stick and slip are
+    // both consistent there, round-off of the iterate picks one; the stick
+    // mode is left at once)
+    let limit = params.normal_load * 0.3;
+    let spring = |y: &[f64], b: usize| 3.0 * (y[4 * ((b + 1) % n)] - y[4 * b] - y[4 * b + 2]);
+    for b in 0..n {
+        let r = (b + rw.segments()) % n;
+        if red.y0[4 * b + 3] != red.y0[4 * r + 3] {
+            for c in [b, r] {
+                let lam = spring(&red.y0, c);
+                assert!(
+                    (lam.abs() - limit).abs() < 1e-12,
+                    "blades {b}, {r}: modes {} vs {} with slider {c} off the slip limit (λ = {lam})",
+                    red.y0[4 * b + 3],
+                    red.y0[4 * r + 3]
+                );
+            }
+        }
+    }
     let (mr, mf) = (&red.floquet.multipliers, &full.floquet.multipliers);
     assert_eq!(mr.len(), 3 * n);
     assert_eq!(mf.len(), 3 * n);

@@ -265,8 +265,16 @@ pub struct SymmetricOrbit {
     pub floquet: Floquet,
     /// Spatial wavenumber ([`super::wavenumber`]) of the eigenvector of each `ν`.
     pub wavenumbers: Vec<usize>,
-    /// `‖R y₀ − y₀‖_∞`, `R = P^{N/g}`: zero (to the shooting tolerance) when the
-    /// rotating wave is also `T`-periodic (always when `g | s`).
+    /// `‖R y₀ − y₀‖_∞` over the continuous entries, `R = P^{N/g}`: zero (to the
+    /// shooting tolerance) when the rotating wave is also `T`-periodic (always
+    /// when `g | s`). The mode entries of a hybrid chain are left out, as in
+    /// the residual: they follow from the continuous entries
+    /// ([`OdeSystem::consistent_modes`](crate::system::OdeSystem::consistent_modes)
+    /// at `t₀`) except for a contact on its switching surface at `t₀` (a
+    /// Jenkins slider slipping at `t₀` has `|λ| = N f_s` exactly), where stick
+    /// and slip are both consistent (the stick mode is left at once) and the
+    /// round-off of the iterate decides, differently in two blades `R` maps
+    /// onto each other.
     pub periodic_defect: f64,
     /// Newton iterations taken.
     pub iterations: usize,
@@ -381,7 +389,9 @@ where
     history.push(rn);
     for it in 0..=opts.max_iterations {
         if rn <= opts.tol * inf_norm(&y).max(1.0) {
-            return match finish(wave, &wave_c, &y, a, period, tau, opts.t0, it, &history) {
+            return match finish(
+                wave, &wave_c, &cont, &y, a, period, tau, opts.t0, it, &history,
+            ) {
                 Ok(o) => Ok(SymmetricOrbit { history, ..o }),
                 Err(e) => Err(fail(e, history, y)),
             };
@@ -447,6 +457,7 @@ where
 fn finish(
     wave: &RotatingWave,
     wave_c: &RotatingWave,
+    cont: &[usize],
     y: &[f64],
     a: DMatrix<f64>,
     period: f64,
@@ -475,8 +486,11 @@ fn finish(
         };
         mu.push(rho * nu.powu(m as u32));
     }
+    // on the continuous entries only: a mode entry follows from them except on
+    // a switching surface at t₀, where round-off of the iterate decides (see
+    // `SymmetricOrbit::periodic_defect`)
     let ry = wave.shift_state(y, (wave.bodies / wave.g) as isize)?;
-    let periodic_defect = inf_norm(&ry.iter().zip(y).map(|(a, b)| a - b).collect::<Vec<_>>());
+    let periodic_defect = inf_norm(&cont.iter().map(|&i| ry[i] - y[i]).collect::<Vec<_>>());
     Ok(SymmetricOrbit {
         y0: y.to_vec(),
         t0,
