@@ -70,7 +70,7 @@ fn run_all(jobs: Vec<Job>, len: &Lengths, what: &str) -> support::Result<Vec<Mea
             })?;
             println!(
                 "  {:<10} {:?} {} ND ratio {:.3} (Ω_ref {:.4}): P = {:.4} [{:.4}, {:.4}], stick {:.3}, \
-                 cycles {}, k = {:?}, {:.1} s",
+                 cycles {}, k = {:?}, min rate {:.1e}, {:.1} s",
                 format!("{:?}", j.form),
                 j.forcing,
                 j.nd,
@@ -82,6 +82,7 @@ fn run_all(jobs: Vec<Job>, len: &Lengths, what: &str) -> support::Result<Vec<Mea
                 m.stick_mean(),
                 m.cycles,
                 m.strobe_period,
+                m.min_rate,
                 m.seconds
             );
             Ok(m)

@@ -187,6 +187,9 @@ pub struct Measured {
     pub strobe_period: Option<usize>,
     /// Every contact dissipated at every sample.
     pub passive: bool,
+    /// Smallest dissipation-rate sample of any contact (negative where not
+    /// [`Self::passive`]; printed, not in the CSV row).
+    pub min_rate: f64,
     /// Space–time DFT amplitudes of the relative displacements at
     /// `(pω, p·ND)`, `p = 1…`[`HARMONICS`] ([`running_wave_harmonics`]).
     pub harmonics: [f64; HARMONICS],
@@ -541,6 +544,7 @@ fn measure<S: FrictionSystem, I: Integrator<S>>(
         cycles,
         strobe_period: ss.k,
         passive: diss.passive(),
+        min_rate: diss.min_rate.iter().fold(f64::INFINITY, |a, &b| a.min(b)),
         lyapunov,
         harmonics,
         seconds: start.elapsed().as_secs_f64(),
