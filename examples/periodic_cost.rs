@@ -17,7 +17,12 @@
 //!   full shooting for N ≤ 60).
 //!
 //! The default mode also runs the columns' error test with the old
-//! entrywise weighting ([`ColumnWeighting::Entrywise`]) beside the default.
+//! entrywise weighting ([`ColumnWeighting::Entrywise`]) beside the default,
+//! and the default monodromy with the columns solved one at a time through
+//! the velocity-condensed step factors ([`ColumnSolve::OneAtATime`], the code
+//! before the interleaved condensed solve) and through block factors kept as
+//! well ([`ColumnSolve::BlockFactors`]), with their ratios and the speed-up of
+//! the default over them.
 //!
 //! The issue's target is at most 25× one plain period for the 30-blade chain.
 //! Prints one JSON line per `N`: wall times (**minimum** of `--repeat`
@@ -39,8 +44,8 @@ use std::time::Instant;
 use stickslip::friction::FrictionLaw;
 use stickslip::integrate::{solve, Dopri5, Output, Rodas4, SolveOptions, Stepper, Tolerances};
 use stickslip::periodic::{
-    leading_multipliers, monodromy, shoot, shoot_krylov, ArnoldiOptions, ColumnWeighting,
-    KrylovOptions, Rodas4Variational, ShootingOptions, TangentProduct,
+    leading_multipliers, monodromy, shoot, shoot_krylov, ArnoldiOptions, ColumnSolve,
+    ColumnWeighting, KrylovOptions, Rodas4Variational, ShootingOptions, TangentProduct,
 };
 use stickslip::prelude::*;
 use stickslip::system::ChainParams;
@@ -50,6 +55,10 @@ const USAGE: &str = "periodic_cost: monodromy vs plain period on a cyclic chain
   --n N1,N2,...          chain sizes (default 6,12,30)
   --law arctangent|lugre friction law (default arctangent)
   --repeat R             timing repetitions, minimum reported (default 3)
+  --profile MODE         one plain RODAS4 period and one monodromy with the
+                         columns solved MODE = interleaved | one-at-a-time |
+                         block-factors (for callgrind: functions
+                         profile_plain_period, profile_monodromy)
   --krylov               matrix-free mode (arctangent, Dopri5): Newton-Krylov
                          shooting and Arnoldi multipliers against the full
                          monodromy (sizes up to 400; full shooting only N <= 60)
@@ -97,6 +106,8 @@ fn run<L: FrictionLaw + Clone>(
     let mut old = None;
     let mut new = None;
     let (mut full_s, mut state_steps, mut steps_rm) = (vec![], None, 0);
+    let (mut full_o, mut one_at_a_time, mut steps_ro) = (vec![], None, 0);
+    let (mut full_b, mut block_factors, mut steps_rb) = (vec![], None, 0);
     let (mut full_e, mut entrywise, mut steps_re, mut retakes_e, mut retakes_n) =
         (vec![], None, 0, 0, 0);
     for _ in 0..repeat.max(1) {
@@ -144,6 +155,21 @@ fn run<L: FrictionLaw + Clone>(
         retakes_e = re.column_retakes();
         retakes_n = rv.column_retakes();
         entrywise = Some(fe.monodromy);
+        // the same monodromy with the columns solved one at a time through
+        // the condensed factors (the code before `ColumnSolve::Interleaved`),
+        // and through block factors kept as well
+        let mut ro =
+            Rodas4Variational::new(Rodas4::new(tol)).with_column_solve(ColumnSolve::OneAtATime);
+        let (s, fo) = timed(|| monodromy(&chain, &mut ro, t0, &y0, t))?;
+        full_o.push(s);
+        steps_ro = Stepper::stats(&ro).accepted;
+        one_at_a_time = Some(fo.monodromy);
+        let mut rb =
+            Rodas4Variational::new(Rodas4::new(tol)).with_column_solve(ColumnSolve::BlockFactors);
+        let (s, fb) = timed(|| monodromy(&chain, &mut rb, t0, &y0, t))?;
+        full_b.push(s);
+        steps_rb = Stepper::stats(&rb).accepted;
+        block_factors = Some(fb.monodromy);
         let mut rs = Rodas4Variational::new(Rodas4::new(tol)).without_column_error_test();
         let (s, fs) = timed(|| monodromy(&chain, &mut rs, t0, &y0, t))?;
         full_s.push(s);
@@ -165,6 +191,11 @@ fn run<L: FrictionLaw + Clone>(
     let fe = min(&full_e);
     let deviation_s = (&state_steps.unwrap_or_default() - &reference).norm() / reference.norm();
     let fs = min(&full_s);
+    // bits: the interleaved condensed solve against one at a time
+    let one_at_a_time = one_at_a_time.unwrap_or_default();
+    let identical = one_at_a_time == new;
+    let deviation_b = (&block_factors.unwrap_or_default() - &new).norm() / new.norm();
+    let (fo, fbk) = (min(&full_o), min(&full_b));
     let (pr, fr) = (min(&plain_r), min(&full_r));
     let mut line = format!(
         "{{\"example\": \"periodic_cost\", \"law\": \"{}\", \"blades\": {n}, \"state_dim\": {}, \
@@ -174,12 +205,22 @@ fn run<L: FrictionLaw + Clone>(
          \"state_steps_ratio\": {:.1}, \"state_steps_deviation\": {deviation_s:.1e}, \
          \"column_norm_retakes\": {retakes_n}, \"entrywise_monodromy_s\": {fe:.6}, \
          \"entrywise_ratio\": {:.1}, \"entrywise_steps\": {steps_re}, \
-         \"entrywise_retakes\": {retakes_e}, \"entrywise_deviation\": {deviation_e:.1e}",
+         \"entrywise_retakes\": {retakes_e}, \"entrywise_deviation\": {deviation_e:.1e}, \
+         \"one_at_a_time_monodromy_s\": {fo:.6}, \"one_at_a_time_ratio\": {:.1}, \
+         \"one_at_a_time_steps\": {steps_ro}, \"one_at_a_time_bit_identical\": {identical}, \
+         \"block_factors_monodromy_s\": {fbk:.6}, \"block_factors_ratio\": {:.1}, \
+         \"block_factors_steps\": {steps_rb}, \"block_factors_vs_interleaved\": {deviation_b:.1e}, \
+         \"interleaved_speedup_over_one_at_a_time\": {:.2}, \
+         \"interleaved_speedup_over_block_factors\": {:.2}",
         if explicit { "arctangent" } else { "lugre" },
         chain.dim(),
         fr / pr,
         fs / pr,
         fe / pr,
+        fo / pr,
+        fbk / pr,
+        fo / fr,
+        fbk / fr,
     );
     if explicit {
         let (pd, fd) = (min(&plain_d), min(&full_d));
@@ -193,6 +234,67 @@ fn run<L: FrictionLaw + Clone>(
         );
     }
     Ok(line + "}")
+}
+
+#[inline(never)]
+fn profile_plain_period<S: stickslip::system::OdeJacobian>(
+    sys: &S,
+    tol: Tolerances,
+    y0: &[f64],
+    t0: f64,
+    t: f64,
+) -> stickslip::Result<usize> {
+    let opts = SolveOptions::new(Output::Final);
+    let tr = solve(sys, &mut Rodas4::new(tol), y0, (t0, t0 + t), &opts)?;
+    Ok(tr.stats.accepted)
+}
+
+#[inline(never)]
+fn profile_monodromy<S: stickslip::system::OdeJacobian>(
+    sys: &S,
+    rv: &mut Rodas4Variational,
+    y0: &[f64],
+    t0: f64,
+    t: f64,
+) -> stickslip::Result<usize> {
+    monodromy(sys, rv, t0, y0, t)?;
+    Ok(Stepper::stats(rv).accepted)
+}
+
+/// `--profile`: one plain period and one monodromy of the chain of `run`.
+fn run_profile<L: FrictionLaw + Clone>(
+    law: L,
+    n: usize,
+    how: ColumnSolve,
+) -> stickslip::Result<String> {
+    let omega = 0.8;
+    let wave = RampedHalfSine::running_wave(0.5, 0.0, omega, n, 1)?;
+    let params = ChainParams {
+        damping: 0.02,
+        normal_load: 0.3,
+        coupling: 0.1,
+    };
+    let chain = Chain::cyclic(n, law, wave, params)?;
+    let t = 2.0 * PI / omega;
+    let t0 = 0.3;
+    let tol = Tolerances::new(1e-8, 1e-10)?;
+    let warm = solve(
+        &chain,
+        &mut Rodas4::new(tol),
+        &chain.rest_state(),
+        (t0, t0 + 60.0 * t),
+        &SolveOptions::new(Output::Final),
+    )?;
+    let y0 = warm.last_state().map(<[f64]>::to_vec).unwrap_or_default();
+    let (sp, plain) = timed(|| profile_plain_period(&chain, tol, &y0, t0, t))?;
+    let mut rv = Rodas4Variational::new(Rodas4::new(tol)).with_column_solve(how);
+    let (sm, steps) = timed(|| profile_monodromy(&chain, &mut rv, &y0, t0, t))?;
+    Ok(format!(
+        "{{\"example\": \"periodic_cost\", \"mode\": \"profile\", \"column_solve\": \"{how:?}\", \
+         \"blades\": {n}, \"plain_s\": {sp:.6}, \"plain_steps\": {plain}, \"monodromy_s\": {sm:.6}, \
+         \"monodromy_steps\": {steps}, \"column_retakes\": {}}}",
+        rv.column_retakes()
+    ))
 }
 
 /// Matrix-free against full monodromy on the arctangent chain, all with
@@ -366,6 +468,7 @@ fn main() -> ExitCode {
     let mut repeat = 3usize;
     let mut lugre = false;
     let mut krylov = false;
+    let mut profile = None;
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         match a.as_str() {
@@ -387,6 +490,15 @@ fn main() -> ExitCode {
                 }
             },
             "--krylov" => krylov = true,
+            "--profile" => match args.next().as_deref() {
+                Some("interleaved") => profile = Some(ColumnSolve::Interleaved),
+                Some("one-at-a-time") => profile = Some(ColumnSolve::OneAtATime),
+                Some("block-factors") => profile = Some(ColumnSolve::BlockFactors),
+                _ => {
+                    eprintln!("error: --profile takes interleaved, one-at-a-time or block-factors");
+                    return ExitCode::FAILURE;
+                }
+            },
             "--law" => match args.next().as_deref() {
                 Some("arctangent") => lugre = false,
                 Some("lugre") => lugre = true,
@@ -409,19 +521,28 @@ fn main() -> ExitCode {
         }
     }
     for n in sizes {
-        let result = if krylov {
-            run_krylov(n, repeat)
-        } else if lugre {
+        let lugre_law = || {
             LuGre::new(
                 Stribeck::new(0.4, 0.3, 0.05, 2.0).expect("valid"),
                 1e4,
                 100.0,
                 0.0,
             )
-            .and_then(|law| run(law, n, repeat, false))
+        };
+        let arctangent_law =
+            || Arctangent::new(Stribeck::new(0.4, 0.3, 0.05, 2.0).expect("valid"), 30.0);
+        let result = if let Some(how) = profile {
+            if lugre {
+                lugre_law().and_then(|law| run_profile(law, n, how))
+            } else {
+                arctangent_law().and_then(|law| run_profile(law, n, how))
+            }
+        } else if krylov {
+            run_krylov(n, repeat)
+        } else if lugre {
+            lugre_law().and_then(|law| run(law, n, repeat, false))
         } else {
-            Arctangent::new(Stribeck::new(0.4, 0.3, 0.05, 2.0).expect("valid"), 30.0)
-                .and_then(|law| run(law, n, repeat, true))
+            arctangent_law().and_then(|law| run(law, n, repeat, true))
         };
         match result {
             Ok(line) => println!("{line}"),

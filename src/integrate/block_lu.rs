@@ -65,6 +65,26 @@ pub struct BlockTridiagonalLu {
     condense: bool,
     /// Whether the last successful factorisation is the condensed one.
     condensed_active: bool,
+    /// How [`Self::solve_interleaved`] solves with condensed factors.
+    interleaved: InterleavedSolve,
+    /// Whether `inner` holds block factors of the same matrix as well as
+    /// the condensed ones (`InterleavedSolve::BlockFactors`).
+    block_too: bool,
+}
+
+/// How [`BlockTridiagonalLu::solve_interleaved`] treats right-hand sides
+/// when the last factorisation is the velocity-condensed one (the variational
+/// columns of `periodic::Rodas4Variational`; the single solves of the state
+/// always use the condensed factors).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub(crate) enum InterleavedSolve {
+    /// All `W` right-hand sides through the condensed factors at once.
+    #[default]
+    Condensed,
+    /// One right-hand side at a time through the condensed factors.
+    CondensedOneByOne,
+    /// Through block factors of the same matrix, factored as well.
+    BlockFactors,
 }
 
 #[derive(Debug, Clone)]
@@ -138,6 +158,8 @@ impl BlockTridiagonalLu {
             condensed: Condensed::new(block, blocks, cyclic),
             condense: true,
             condensed_active: false,
+            interleaved: InterleavedSolve::default(),
+            block_too: false,
         })
     }
 
@@ -183,6 +205,14 @@ impl BlockTridiagonalLu {
         self.condense = allow;
     }
 
+    /// Chooses how [`Self::solve_interleaved`] solves with condensed factors
+    /// (for comparisons; [`InterleavedSolve::BlockFactors`] makes every
+    /// [`Self::factor_shifted`] of a condensed matrix factor the block
+    /// elimination too).
+    pub(crate) fn set_interleaved_solve(&mut self, how: InterleavedSolve) {
+        self.interleaved = how;
+    }
+
     /// Whether the last successful [`Self::factor_shifted`] used the velocity
     /// condensation (see [`Self::set_condensation`]).
     pub fn is_condensed(&self) -> bool {
@@ -215,10 +245,16 @@ impl BlockTridiagonalLu {
             });
         }
         self.condensed_active = false;
+        self.block_too = false;
         if self.condense {
             if let Some(c) = self.condensed.as_mut() {
                 if c.factor(shift, a) {
                     self.condensed_active = true;
+                    if self.interleaved == InterleavedSolve::BlockFactors {
+                        // a failed block elimination leaves the condensed
+                        // factors for every solve
+                        self.block_too = dispatch!(&mut self.inner, c => c.factor(shift, a));
+                    }
                     return Ok(());
                 }
             }
@@ -264,10 +300,24 @@ impl BlockTridiagonalLu {
     /// same coefficient, so they vectorise; each result is bit-identical to
     /// [`Self::solve_in_place`] of that right-hand side (same operations in
     /// the same order). When the last factorisation is the velocity-condensed
-    /// one, the right-hand sides go one at a time through `scratch` (length
-    /// the dimension) and the condensed solve.
+    /// one, the right-hand sides go through the condensed factors, interleaved
+    /// as well (default), or one at a time through `scratch` (length the
+    /// dimension), or through block factors kept as well
+    /// ([`Self::set_interleaved_solve`]; then not bit-identical to
+    /// [`Self::solve_in_place`], which uses the condensed factors).
     pub(crate) fn solve_interleaved<const W: usize>(&self, x: &mut [f64], scratch: &mut [f64]) {
         if let (Some(c), true) = (&self.condensed, self.condensed_active) {
+            match self.interleaved {
+                InterleavedSolve::Condensed => {
+                    c.solve_interleaved::<W>(x);
+                    return;
+                }
+                InterleavedSolve::BlockFactors if self.block_too => {
+                    dispatch!(&self.inner, c => c.solve_interleaved::<W>(x));
+                    return;
+                }
+                _ => {}
+            }
             for k in 0..W {
                 for (r, s) in scratch.iter_mut().enumerate() {
                     *s = x[r * W + k];
@@ -751,26 +801,34 @@ mod tests {
         }
     }
 
-    /// Eight random right-hand sides solved interleaved equal, bit for bit,
-    /// the same right-hand sides solved one at a time.
-    fn assert_interleaved_equals_single_solves(lu: &BlockTridiagonalLu, dim: usize, seed: u64) {
+    /// `W` random right-hand sides solved interleaved equal, bit for bit,
+    /// the same right-hand sides solved one at a time; returns the columns
+    /// (right-hand sides, solutions).
+    fn assert_interleaved_equals_single_solves<const W: usize>(
+        lu: &BlockTridiagonalLu,
+        dim: usize,
+        seed: u64,
+    ) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
         let mut seed = seed;
-        let cols: Vec<Vec<f64>> = (0..8)
+        let cols: Vec<Vec<f64>> = (0..W)
             .map(|_| (0..dim).map(|_| lcg(&mut seed)).collect())
             .collect();
-        let mut x = vec![0.0; 8 * dim];
+        let mut x = vec![0.0; W * dim];
         for (c, col) in cols.iter().enumerate() {
             for (r, v) in col.iter().enumerate() {
-                x[r * 8 + c] = *v;
+                x[r * W + c] = *v;
             }
         }
-        lu.solve_interleaved::<8>(&mut x, &mut vec![0.0; dim]);
+        lu.solve_interleaved::<W>(&mut x, &mut vec![0.0; dim]);
+        let mut sols = Vec::new();
         for (c, col) in cols.iter().enumerate() {
             let mut one = col.clone();
             lu.solve(&mut one).expect("length");
-            let got: Vec<f64> = (0..dim).map(|r| x[r * 8 + c]).collect();
-            assert_eq!(one, got, "{:?}, column {c}", lu.structure());
+            let got: Vec<f64> = (0..dim).map(|r| x[r * W + c]).collect();
+            assert_eq!(one, got, "{:?}, W {W}, column {c}", lu.structure());
+            sols.push(got);
         }
+        (cols, sols)
     }
 
     #[test]
@@ -781,7 +839,7 @@ mod tests {
                 let mut lu = BlockTridiagonalLu::new(a.structure()).expect("structure");
                 lu.factor_shifted(6.0, &a).expect("regular");
                 let dim = b * n;
-                assert_interleaved_equals_single_solves(&lu, dim, 5);
+                assert_interleaved_equals_single_solves::<8>(&lu, dim, 5);
             }
         }
     }
@@ -906,15 +964,91 @@ mod tests {
         assert!(!lu.is_condensed());
     }
 
+    /// The condensed interleaved solve (`Condensed::solve_interleaved`):
+    /// bit-identical to the single condensed solves for every chunk width the
+    /// variational columns use, and equal to nalgebra's dense LU with partial
+    /// pivoting (an independent factorisation) of the same matrix.
     #[test]
     fn condensed_interleaved_right_hand_sides_are_bit_identical_to_single_solves() {
-        for (b, n, cyclic) in [(2, 5, false), (3, 7, true), (3, 4, false)] {
-            let a = random_chain(b, n, cyclic, 5);
+        for b in [2, 3] {
+            for (n, cyclic) in [
+                (1, false),
+                (4, false),
+                (30, false),
+                (3, true),
+                (7, true),
+                (30, true),
+            ] {
+                let a = random_chain(b, n, cyclic, 5 + n as u64);
+                let mut lu = BlockTridiagonalLu::new(a.structure()).expect("structure");
+                lu.factor_shifted(6.0, &a).expect("regular");
+                assert!(lu.is_condensed());
+                let dim = b * n;
+                let mut m = a.to_dense().map(|v| -v);
+                for i in 0..dim {
+                    m[(i, i)] += 6.0;
+                }
+                let dense = m.lu();
+                let (rhs, sols) = assert_interleaved_equals_single_solves::<8>(&lu, dim, 9);
+                assert_interleaved_equals_single_solves::<4>(&lu, dim, 10);
+                assert_interleaved_equals_single_solves::<2>(&lu, dim, 11);
+                assert_interleaved_equals_single_solves::<1>(&lu, dim, 12);
+                for (r, x) in rhs.iter().zip(&sols) {
+                    let y = dense
+                        .solve(&nalgebra::DVector::from_column_slice(r))
+                        .expect("regular");
+                    for i in 0..dim {
+                        assert!(
+                            (x[i] - y[i]).abs() < 1e-12,
+                            "b {b} n {n} cyclic {cyclic} entry {i}: {} vs {}",
+                            x[i],
+                            y[i]
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    /// The other two ways of solving the columns with condensed factors
+    /// (one at a time; block factors kept as well) give the same solutions,
+    /// while the single solves stay condensed.
+    #[test]
+    fn interleaved_solve_modes_agree_on_condensed_matrices() {
+        for (b, n, cyclic) in [(2, 30, true), (3, 30, true), (3, 6, false)] {
+            let a = random_chain(b, n, cyclic, 23);
+            let dim = b * n;
             let mut lu = BlockTridiagonalLu::new(a.structure()).expect("structure");
             lu.factor_shifted(6.0, &a).expect("regular");
-            assert!(lu.is_condensed());
-            let dim = b * n;
-            assert_interleaved_equals_single_solves(&lu, dim, 9);
+            let (_, reference) = assert_interleaved_equals_single_solves::<8>(&lu, dim, 3);
+            // one at a time: bit-identical
+            lu.set_interleaved_solve(InterleavedSolve::CondensedOneByOne);
+            lu.factor_shifted(6.0, &a).expect("regular");
+            let (_, one) = assert_interleaved_equals_single_solves::<8>(&lu, dim, 3);
+            assert_eq!(one, reference);
+            // block factors: the block elimination's rounding
+            lu.set_interleaved_solve(InterleavedSolve::BlockFactors);
+            lu.factor_shifted(6.0, &a).expect("regular");
+            assert!(lu.is_condensed() && lu.block_too);
+            let mut seed = 3u64;
+            let cols: Vec<Vec<f64>> = (0..8)
+                .map(|_| (0..dim).map(|_| lcg(&mut seed)).collect())
+                .collect();
+            let mut x = vec![0.0; 8 * dim];
+            for (c, col) in cols.iter().enumerate() {
+                for (r, v) in col.iter().enumerate() {
+                    x[r * 8 + c] = *v;
+                }
+            }
+            lu.solve_interleaved::<8>(&mut x, &mut vec![0.0; dim]);
+            for (c, want) in reference.iter().enumerate() {
+                for (r, w) in want.iter().enumerate() {
+                    assert!(
+                        (x[r * 8 + c] - w).abs() < 1e-12,
+                        "b {b} column {c} entry {r}"
+                    );
+                }
+            }
         }
     }
 

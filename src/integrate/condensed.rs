@@ -353,4 +353,110 @@ impl Condensed {
             }
         }
     }
+
+    /// Solves `(σ I − A) X = R` in place for `W` right-hand sides stored
+    /// interleaved (entry `r` of right-hand side `c` at `x[r W + c]`,
+    /// `x.len()` is `W` times the dimension). Every right-hand side goes
+    /// through the same operations in the same order as in [`Self::solve`]
+    /// (bit-identical results); the `W` independent recurrences run side by
+    /// side in the inner loops, so they vectorise and overlap.
+    pub(crate) fn solve_interleaved<const W: usize>(&self, x: &mut [f64]) {
+        match self.b {
+            2 => self.solve_interleaved_b::<2, W>(x),
+            _ => self.solve_interleaved_b::<3, W>(x),
+        }
+    }
+
+    fn solve_interleaved_b<const B: usize, const W: usize>(&self, x: &mut [f64]) {
+        let n = self.bodies.len().min(x.len() / (B * W));
+        if n == 0 {
+            return;
+        }
+        let z3 = B == 3;
+        let cyc = self.cyclic;
+        let m = if cyc { n - 1 } else { n };
+        // entry `r` of body `i`, all W right-hand sides
+        let at = |i: usize, r: usize| (i * B + r) * W;
+        let row = |x: &[f64], i: usize, r: usize| -> [f64; W] {
+            let mut a = [0.0; W];
+            a.copy_from_slice(&x[at(i, r)..at(i, r) + W]);
+            a
+        };
+        // reduced right-hand sides of velocity row i, as in `solve_b`
+        let reduce = |x: &[f64], i: usize, b: &Body| -> [f64; W] {
+            let (p, q) = (
+                if i == 0 { n - 1 } else { i - 1 },
+                if i + 1 == n { 0 } else { i + 1 },
+            );
+            let (v, xi, xq, xp) = (row(x, i, 1), row(x, i, 0), row(x, q, 0), row(x, p, 0));
+            let mut r = [0.0; W];
+            for c in 0..W {
+                r[c] = v[c] - b.cx0 * xi[c] - b.cxu * xq[c] - b.cxl * xp[c];
+            }
+            if z3 {
+                let (zi, zp) = (row(x, i, B - 1), row(x, p, B - 1));
+                for c in 0..W {
+                    r[c] -= b.cz0 * zi[c] + b.czl * zp[c];
+                }
+            }
+            r
+        };
+        // forward: y_i = (r_i − a_i y_{i−1}) / piv_i; border Σ h_j y_j
+        let mut y_prev = [0.0; W];
+        let mut hy = [0.0; W];
+        for (i, b) in self.bodies[..m].iter().enumerate() {
+            let r = reduce(x, i, b);
+            let mut y = [0.0; W];
+            for c in 0..W {
+                y[c] = (r[c] - b.a * y_prev[c]) * b.ipiv;
+                hy[c] += b.h * y[c];
+            }
+            x[at(i, 1)..at(i, 1) + W].copy_from_slice(&y);
+            y_prev = y;
+        }
+        let mut vb = [0.0; W];
+        if cyc {
+            let r = reduce(x, n - 1, &self.bodies[n - 1]);
+            for c in 0..W {
+                vb[c] = (r[c] - hy[c]) * self.sinv;
+            }
+        }
+        // backward: v_i = y_i − w_i v_{i+1} − g_i v_B, then x_i and z_i
+        let mut v_next = vb;
+        for (i, b) in self.bodies[..m].iter().enumerate().rev() {
+            let y = row(x, i, 1);
+            let mut v = [0.0; W];
+            for c in 0..W {
+                v[c] = y[c] - b.w * v_next[c] - b.g * vb[c];
+            }
+            x[at(i, 1)..at(i, 1) + W].copy_from_slice(&v);
+            let xs = &mut x[at(i, 0)..at(i, 0) + W];
+            for c in 0..W {
+                xs[c] = b.ix * xs[c] + b.qx * v[c];
+            }
+            if z3 {
+                let vn = if i + 1 < m || cyc { v_next } else { [0.0; W] };
+                let zs = &mut x[at(i, B - 1)..at(i, B - 1) + W];
+                for c in 0..W {
+                    zs[c] = b.iz * zs[c] + b.tz * v[c] + b.tu * vn[c];
+                }
+            }
+            v_next = v;
+        }
+        if cyc {
+            let b = &self.bodies[n - 1];
+            let v0 = row(x, 0, 1);
+            x[at(n - 1, 1)..at(n - 1, 1) + W].copy_from_slice(&vb);
+            let xs = &mut x[at(n - 1, 0)..at(n - 1, 0) + W];
+            for c in 0..W {
+                xs[c] = b.ix * xs[c] + b.qx * vb[c];
+            }
+            if z3 {
+                let zs = &mut x[at(n - 1, B - 1)..at(n - 1, B - 1) + W];
+                for c in 0..W {
+                    zs[c] = b.iz * zs[c] + b.tz * vb[c] + b.tu * v0[c];
+                }
+            }
+        }
+    }
 }

@@ -46,6 +46,7 @@ mod rodas5p;
 pub(crate) mod rosenbrock;
 mod rosenbrock_w;
 
+pub(crate) use block_lu::InterleavedSolve;
 pub use block_lu::{BlockTridiagonalLu, GROWTH_LIMIT};
 pub use dopri5::{Dopri5, DEFAULT_STIFF_LIMIT};
 pub use driver::{

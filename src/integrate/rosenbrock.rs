@@ -36,7 +36,7 @@ use std::marker::PhantomData;
 
 use nalgebra::DMatrix;
 
-use super::block_lu::BlockTridiagonalLu;
+use super::block_lu::{BlockTridiagonalLu, InterleavedSolve};
 use super::linalg::DenseLu;
 use super::rosenbrock_w::JacobianReuse;
 use super::{
@@ -435,6 +435,15 @@ impl<M: RosenbrockMethod> Rosenbrock<M> {
     pub(crate) fn limit_next_step(&mut self, h: f64) {
         if self.fixed.is_none() && h > 0.0 {
             self.h = self.h.min(h);
+        }
+    }
+
+    /// How [`Self::solve_interleaved_with_step_factors`] solves when the
+    /// step's block factors are the velocity-condensed ones (until the next
+    /// `init`, which resets it to the default).
+    pub(crate) fn set_interleaved_solve(&mut self, how: InterleavedSolve) {
+        if let Some(b) = &mut self.block_lu {
+            b.set_interleaved_solve(how);
         }
     }
 

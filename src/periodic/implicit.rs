@@ -6,7 +6,7 @@ use nalgebra::DMatrix;
 use super::Variational;
 use crate::error::{Error, Result};
 use crate::integrate::rosenbrock::{A, ALPHA, C, DENSE, GAMMA_I};
-use crate::integrate::{check_dense, Integrator, Rodas4, Stats, Stepper};
+use crate::integrate::{check_dense, Integrator, InterleavedSolve, Rodas4, Stats, Stepper};
 use crate::system::{BlockTridiagonal, OdeJacobian, OdeSystem};
 
 /// Largest state dimension for which [`Rodas4Variational`] keeps its 14
@@ -329,6 +329,37 @@ pub struct Rodas4Variational {
     column_test: bool,
     /// How the columns' error estimate is weighted.
     weighting: ColumnWeighting,
+    /// How the columns are solved with condensed step factors.
+    solve: ColumnSolve,
+}
+
+/// How [`Rodas4Variational`] solves the variational columns with a step's
+/// factors when the state's iteration matrix `E = I/(hγ) − J` of a chain was
+/// factored by velocity condensation
+/// ([`BlockTridiagonalLu::set_condensation`](crate::integrate::BlockTridiagonalLu::set_condensation)).
+/// All three give the same columns up to rounding; they differ in cost only
+/// (for comparisons; `docs/performance.md`, monodromy section).
+///
+/// ```
+/// use stickslip::integrate::{Rodas4, Tolerances};
+/// use stickslip::periodic::{ColumnSolve, Rodas4Variational};
+/// let r = Rodas4Variational::new(Rodas4::new(Tolerances::new(1e-8, 1e-10)?));
+/// assert_eq!(r.column_solve(), ColumnSolve::Interleaved);
+/// let r = r.with_column_solve(ColumnSolve::BlockFactors);
+/// assert_eq!(r.column_solve(), ColumnSolve::BlockFactors);
+/// # Ok::<(), stickslip::Error>(())
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ColumnSolve {
+    /// The 8 (4, 2, 1) columns of a chunk through the condensed factors at
+    /// once, interleaved (the default; bit-identical to one at a time).
+    #[default]
+    Interleaved,
+    /// One column at a time through the condensed factors.
+    OneAtATime,
+    /// The 3 × 3 (2 × 2) block elimination of the same matrix factored as
+    /// well at every step, and the columns through it, interleaved.
+    BlockFactors,
 }
 
 /// How [`Rodas4Variational`] weights the columns' error estimate `K₆` in its
@@ -365,6 +396,7 @@ impl Rodas4Variational {
             retakes: 0,
             column_test: true,
             weighting: ColumnWeighting::default(),
+            solve: ColumnSolve::default(),
         }
     }
     /// The state integrator.
@@ -404,6 +436,15 @@ impl Rodas4Variational {
     /// ```
     pub fn with_column_weighting(self, weighting: ColumnWeighting) -> Self {
         Self { weighting, ..self }
+    }
+    /// Sets how the columns are solved with velocity-condensed step factors
+    /// (default [`ColumnSolve::Interleaved`]; the other two for comparisons).
+    pub fn with_column_solve(self, solve: ColumnSolve) -> Self {
+        Self { solve, ..self }
+    }
+    /// How the columns are solved with velocity-condensed step factors.
+    pub fn column_solve(&self) -> ColumnSolve {
+        self.solve
     }
     /// How the columns' error estimate is weighted.
     pub fn column_weighting(&self) -> ColumnWeighting {
@@ -741,6 +782,11 @@ impl<'a, S: OdeJacobian + ?Sized> Integrator<Variational<'a, S>> for Rodas4Varia
             });
         }
         Integrator::<S>::init(&mut self.rodas, var.sys, t0, &z0[..n], t_stop)?;
+        self.rodas.set_interleaved_solve(match self.solve {
+            ColumnSolve::Interleaved => InterleavedSolve::Condensed,
+            ColumnSolve::OneAtATime => InterleavedSolve::CondensedOneByOne,
+            ColumnSolve::BlockFactors => InterleavedSolve::BlockFactors,
+        });
         self.work = Work::new(var, t0, &z0[..n])?;
         self.z = z0.to_vec();
         self.z_prev = z0.to_vec();
