@@ -42,10 +42,13 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use stickslip::friction::FrictionLaw;
-use stickslip::integrate::{solve, Dopri5, Output, Rodas4, SolveOptions, Stepper, Tolerances};
+use stickslip::integrate::{
+    solve, Dopri5, Integrator, Output, Rodas4, SolveOptions, Stepper, Tolerances,
+};
 use stickslip::periodic::{
     leading_multipliers, monodromy, shoot, shoot_krylov, ArnoldiOptions, ColumnSolve,
     ColumnWeighting, KrylovOptions, Rodas4Variational, ShootingOptions, TangentProduct,
+    Variational,
 };
 use stickslip::prelude::*;
 use stickslip::system::ChainParams;
@@ -59,6 +62,8 @@ const USAGE: &str = "periodic_cost: monodromy vs plain period on a cyclic chain
                          columns solved MODE = interleaved | one-at-a-time |
                          block-factors (for callgrind: functions
                          profile_plain_period, profile_monodromy)
+  --kinks                LuGre: attribute the columns' retakes to the zero
+                         crossings of the relative velocities (window 1e-3)
   --krylov               matrix-free mode (arctangent, Dopri5): Newton-Krylov
                          shooting and Arnoldi multipliers against the full
                          monodromy (sizes up to 400; full shooting only N <= 60)
@@ -297,6 +302,92 @@ fn run_profile<L: FrictionLaw + Clone>(
     ))
 }
 
+/// `--kinks` (LuGre): the default monodromy stepped by hand. Every zero
+/// crossing of a relative velocity `v_{i+1} − v_i` (where the LuGre Jacobian
+/// has its `|v|` kink) is located between two accepted steps (linear
+/// interpolation), and each step's column retakes are attributed to the
+/// next crossing after the step's start: counted as "before a crossing" if
+/// that crossing is less than `window` ahead.
+fn run_kinks<L: FrictionLaw + Clone>(law: L, n: usize, window: f64) -> stickslip::Result<String> {
+    let omega = 0.8;
+    let wave = RampedHalfSine::running_wave(0.5, 0.0, omega, n, 1)?;
+    let params = ChainParams {
+        damping: 0.02,
+        normal_load: 0.3,
+        coupling: 0.1,
+    };
+    let chain = Chain::cyclic(n, law, wave, params)?;
+    let t = 2.0 * PI / omega;
+    let t0 = 0.3;
+    let tol = Tolerances::new(1e-8, 1e-10)?;
+    let warm = solve(
+        &chain,
+        &mut Rodas4::new(tol),
+        &chain.rest_state(),
+        (t0, t0 + 60.0 * t),
+        &SolveOptions::new(Output::Final),
+    )?;
+    let y0 = warm.last_state().map(<[f64]>::to_vec).unwrap_or_default();
+    let dim = chain.dim();
+    let b = dim / n;
+    let var = Variational::new(&chain)?;
+    let mut z0 = vec![0.0; dim + dim * dim];
+    z0[..dim].copy_from_slice(&y0);
+    for c in 0..dim {
+        z0[dim + c * dim + c] = 1.0;
+    }
+    let mut rv = Rodas4Variational::new(Rodas4::new(tol));
+    rv.init(&var, t0, &z0, t0 + t)?;
+    let vrel = |y: &[f64], i: usize| y[b * ((i + 1) % n) + 1] - y[b * i + 1];
+    // (start time, retakes) of every step, and the crossing times
+    let (mut steps, mut crossings) = (Vec::new(), Vec::new());
+    let mut guard = 0usize;
+    while rv.t() < t0 + t && guard < 10_000_000 {
+        guard += 1;
+        let (ts, before) = (rv.t(), rv.column_retakes());
+        let ys = rv.state()[..dim].to_vec();
+        rv.step(&var)?;
+        let (te, ye) = (rv.t(), &rv.state()[..dim]);
+        steps.push((ts, rv.column_retakes() - before));
+        for i in 0..n {
+            let (a, e) = (vrel(&ys, i), vrel(ye, i));
+            if a * e < 0.0 {
+                crossings.push(ts + (te - ts) * a / (a - e));
+            }
+        }
+    }
+    crossings.sort_by(f64::total_cmp);
+    let ahead = |ts: f64| {
+        crossings
+            .iter()
+            .find(|&&c| c >= ts)
+            .map_or(f64::INFINITY, |c| c - ts)
+    };
+    let retakes: usize = steps.iter().map(|s| s.1).sum();
+    let near: usize = steps
+        .iter()
+        .filter(|s| ahead(s.0) < window)
+        .map(|s| s.1)
+        .sum();
+    let steps_near = steps.iter().filter(|s| ahead(s.0) < window).count();
+    // the share of the period that lies less than `window` before a crossing
+    let mut covered = 0.0;
+    let mut prev = t0;
+    for &c in &crossings {
+        covered += (c - prev).min(window);
+        prev = c;
+    }
+    Ok(format!(
+        "{{\"example\": \"periodic_cost\", \"mode\": \"kinks\", \"blades\": {n}, \
+         \"accepted_steps\": {}, \"column_retakes\": {retakes}, \"crossings\": {}, \
+         \"window\": {window:e}, \"retakes_before_crossing\": {near}, \
+         \"steps_before_crossing\": {steps_near}, \"period_share_before_crossing\": {:.4}}}",
+        steps.len(),
+        crossings.len(),
+        covered / t
+    ))
+}
+
 /// Matrix-free against full monodromy on the arctangent chain, all with
 /// Dopri5 (rtol 1e-10): one plain period, one full monodromy, the full
 /// shooting (N ≤ 60), the Newton–Krylov shooting and the Arnoldi multipliers.
@@ -469,6 +560,7 @@ fn main() -> ExitCode {
     let mut lugre = false;
     let mut krylov = false;
     let mut profile = None;
+    let mut kinks = false;
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         match a.as_str() {
@@ -490,6 +582,7 @@ fn main() -> ExitCode {
                 }
             },
             "--krylov" => krylov = true,
+            "--kinks" => kinks = true,
             "--profile" => match args.next().as_deref() {
                 Some("interleaved") => profile = Some(ColumnSolve::Interleaved),
                 Some("one-at-a-time") => profile = Some(ColumnSolve::OneAtATime),
@@ -531,7 +624,9 @@ fn main() -> ExitCode {
         };
         let arctangent_law =
             || Arctangent::new(Stribeck::new(0.4, 0.3, 0.05, 2.0).expect("valid"), 30.0);
-        let result = if let Some(how) = profile {
+        let result = if kinks {
+            lugre_law().and_then(|law| run_kinks(law, n, 1e-3))
+        } else if let Some(how) = profile {
             if lugre {
                 lugre_law().and_then(|law| run_profile(law, n, how))
             } else {
