@@ -1,5 +1,6 @@
 //! Criterion benches of the B30 case (docs/performance.md): the right-hand
-//! side, the Jacobian (dense and block), the block factorisation and solve,
+//! side, the Jacobian (dense, block and chain form), the block and chain-form
+//! factorisations and the solve,
 //! one implicit step (block and dense linear algebra; Rodas5P and the
 //! Rosenbrock-W method Ros34pw2 with a fresh and a reused factorisation),
 //! B30 over t ∈ [0, 20] (Rodas4, Rodas5P, Ros34pw2),
@@ -17,7 +18,7 @@ use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughpu
 use nalgebra::DMatrix;
 use stickslip::integrate::{BlockTridiagonalLu, LinearSolver, Rodas5p, Ros34pw2};
 use stickslip::prelude::*;
-use stickslip::system::{BlockTridiagonal, Chain, ChainParams, CyclicChain};
+use stickslip::system::{BlockTridiagonal, Chain, ChainJacobian, ChainParams, CyclicChain};
 
 type B30 = CyclicChain<30, LuGre, RampedHalfSine>;
 
@@ -102,6 +103,31 @@ fn kernel(c: &mut Criterion) {
         b.iter(|| {
             x.copy_from_slice(&dy);
             lu.solve(&mut x)
+        })
+    });
+    // the chain form (13 entries per body) and its condensation without the
+    // block store and the pattern check
+    let mut rows = ChainJacobian::with_structure(sys.jacobian_structure()).expect("chain");
+    g.bench_function("jacobian_chain", |b| {
+        b.iter(|| sys.chain_jacobian(black_box(t), black_box(&y), &mut rows))
+    });
+    sys.chain_jacobian(t, &y, &mut rows);
+    let mut chain_lu = BlockTridiagonalLu::new(rows.structure()).expect("lu");
+    g.bench_function("chain_factor", |b| {
+        b.iter(|| chain_lu.factor_chain_shifted(black_box(shift), &rows))
+    });
+    // Jacobian + factorisation as a Rodas4 step pays them: the block store
+    // and its condensation against the chain form and its condensation
+    g.bench_function("jacobian_and_factor_blocks", |b| {
+        b.iter(|| {
+            sys.block_jacobian(black_box(t), black_box(&y), &mut blocks);
+            lu.factor_shifted(black_box(shift), &blocks)
+        })
+    });
+    g.bench_function("jacobian_and_factor_chain", |b| {
+        b.iter(|| {
+            sys.chain_jacobian(black_box(t), black_box(&y), &mut rows);
+            chain_lu.factor_chain_shifted(black_box(shift), &rows)
         })
     });
     // the 3 × 3 block elimination of the same matrix (velocity condensation off)

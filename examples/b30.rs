@@ -27,13 +27,19 @@
 //! (Steinebach 2023) for tight tolerances. `ros34pw2` is the Rosenbrock-W method that
 //! reuses its Jacobian and block factorisation (`--jac-age A`: at most A steps
 //! per Jacobian; `--h-ratio Q`: proposed increases below Q keep `h`).
+//!
+//! `--jacobian blocks` hides the chain form of the Jacobian
+//! (`OdeJacobian::chain_jacobian`) from the integrators, so that they build
+//! the block store and condense it after a pattern check (the path before the
+//! chain form, for before/after ratios in one build); the default `chain`
+//! condenses straight from the chain form. Same steps, same bits.
 
 use std::process::ExitCode;
 use std::time::Instant;
 
 use stickslip::integrate::{JacobianReuse, LinearSolver, Rodas5p, Ros34pw2, Stats};
 use stickslip::prelude::*;
-use stickslip::system::{Chain, ChainParams, CyclicChain};
+use stickslip::system::{BlockTridiagonal, Chain, ChainParams, CyclicChain, JacobianStructure};
 
 /// Command line of the example.
 #[derive(Debug, Clone)]
@@ -50,6 +56,8 @@ struct Args {
     mechanical: bool,
     /// `ros34pw2`: Jacobian reuse policy (`--jac-age`, `--h-ratio`).
     reuse: JacobianReuse,
+    /// `--jacobian blocks`: hide the chain form (the block store path).
+    blocks_only: bool,
 }
 
 const USAGE: &str = "b30: the B30 benchmark (cyclic LuGre chain) as one JSON line
@@ -57,6 +65,7 @@ const USAGE: &str = "b30: the B30 benchmark (cyclic LuGre chain) as one JSON lin
 usage: b30 [--integrator rodas4|rodas4-dense|rodas5p|ros34pw2|dopri5] [--rtol R] [--atol A]
            [--n N] [--t-end T] [--omega W] [--repeat K] [--no-state] [--mechanical]
            [--jac-age A] [--h-ratio Q]   (ros34pw2: Jacobian reuse policy)
+           [--jacobian chain|blocks]     (blocks: the block store path, for comparisons)
        b30 --sweep K [--t-end T]      (feature `parallel`: K runs, 1 thread vs all)
 
 defaults: rodas4, rtol 1e-6, atol 1e-9, N 30, T 200, omega 1, K 1";
@@ -74,6 +83,7 @@ fn parse() -> Result<Option<Args>, String> {
         sweep: 0,
         mechanical: false,
         reuse: JacobianReuse::default(),
+        blocks_only: false,
     };
     let mut it = std::env::args().skip(1);
     while let Some(flag) = it.next() {
@@ -98,6 +108,13 @@ fn parse() -> Result<Option<Args>, String> {
             "--sweep" => a.sweep = num("--sweep", value("--sweep")?)?,
             "--jac-age" => a.reuse.max_age = num("--jac-age", value("--jac-age")?)?,
             "--h-ratio" => a.reuse.h_ratio = num("--h-ratio", value("--h-ratio")?)?,
+            "--jacobian" => {
+                a.blocks_only = match value("--jacobian")?.as_str() {
+                    "chain" => false,
+                    "blocks" => true,
+                    other => return Err(format!("--jacobian: 'chain' or 'blocks', not '{other}'")),
+                }
+            }
             other => return Err(format!("unknown argument '{other}'\n\n{USAGE}")),
         }
     }
@@ -214,11 +231,15 @@ fn main() -> ExitCode {
             let chain = CyclicChain::<30, _, _>::uniform(law, wave, params)?;
             return compare_mechanical(&chain, &a);
         }
-        if a.n == 30 {
+        match (a.n == 30, a.blocks_only) {
             // the compile-time size of the issue's case
-            run_all(&CyclicChain::<30, _, _>::uniform(law, wave, params)?, &a)
-        } else {
-            run_all(&Chain::cyclic(a.n, law, wave, params)?, &a)
+            (true, false) => run_all(&CyclicChain::<30, _, _>::uniform(law, wave, params)?, &a),
+            (true, true) => run_all(
+                &BlocksOnly(CyclicChain::<30, _, _>::uniform(law, wave, params)?),
+                &a,
+            ),
+            (false, false) => run_all(&Chain::cyclic(a.n, law, wave, params)?, &a),
+            (false, true) => run_all(&BlocksOnly(Chain::cyclic(a.n, law, wave, params)?), &a),
         }
     })();
     match result {
@@ -230,6 +251,40 @@ fn main() -> ExitCode {
             eprintln!("error: {e}");
             ExitCode::FAILURE
         }
+    }
+}
+
+/// A system with its chain form hidden (`--jacobian blocks`): everything
+/// else forwarded, `chain_jacobian` left at the default (`false`).
+struct BlocksOnly<S>(S);
+
+impl<S: OdeJacobian> OdeSystem for BlocksOnly<S> {
+    fn dim(&self) -> usize {
+        self.0.dim()
+    }
+    fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
+        self.0.rhs(t, y, dy)
+    }
+    fn rest_state(&self) -> Vec<f64> {
+        self.0.rest_state()
+    }
+    fn next_kink(&self, t: f64) -> Option<f64> {
+        self.0.next_kink(t)
+    }
+    fn period(&self) -> Option<f64> {
+        self.0.period()
+    }
+}
+
+impl<S: OdeJacobian> OdeJacobian for BlocksOnly<S> {
+    fn jacobian(&self, t: f64, y: &[f64], jac: &mut nalgebra::DMatrix<f64>) {
+        self.0.jacobian(t, y, jac)
+    }
+    fn jacobian_structure(&self) -> JacobianStructure {
+        self.0.jacobian_structure()
+    }
+    fn block_jacobian(&self, t: f64, y: &[f64], jac: &mut BlockTridiagonal) -> bool {
+        self.0.block_jacobian(t, y, jac)
     }
 }
 

@@ -3,9 +3,9 @@
 //! results to rounding.
 
 use nalgebra::DMatrix;
-use stickslip::integrate::{LinearSolver, Rodas4};
+use stickslip::integrate::{LinearSolver, Rodas4, Rodas5p};
 use stickslip::prelude::*;
-use stickslip::system::{BlockTridiagonal, Chain, JacobianStructure};
+use stickslip::system::{BlockTridiagonal, Chain, ChainJacobian, JacobianStructure};
 
 fn b30(n: usize) -> Result<Chain<LuGre, RampedHalfSine>> {
     let law = LuGre::new(Stribeck::new(0.4, 0.3, 0.01, 2.0)?, 1e4, 100.0, 0.0)?;
@@ -223,6 +223,127 @@ fn block_jacobians_equal_the_dense_ones_for_open_and_cyclic_chains() -> Result<(
             check(&Chain::cyclic(n, lugre, Zero, p)?);
             check(&Chain::cyclic(n, atan, Zero, p)?);
         }
+    }
+    Ok(())
+}
+
+#[test]
+fn chain_form_jacobians_equal_the_block_ones_bit_for_bit() -> Result<()> {
+    // the chain-form writer (13 entries per body) against the block writer:
+    // every entry of the block store written from it has the same bits
+    fn check<S: OdeJacobian>(sys: &S) {
+        let n = sys.dim();
+        let y: Vec<f64> = (0..n).map(|k| 0.01 * ((k * 7 % 11) as f64 - 5.0)).collect();
+        let mut blocks =
+            BlockTridiagonal::with_structure(sys.jacobian_structure()).expect("blocks");
+        assert!(sys.block_jacobian(0.3, &y, &mut blocks));
+        let mut rows = ChainJacobian::with_structure(sys.jacobian_structure()).expect("chain");
+        assert!(sys.chain_jacobian(0.3, &y, &mut rows));
+        let mut from_rows = blocks.clone();
+        rows.write_blocks(&mut from_rows).expect("structure");
+        let (a, b) = (blocks.to_dense(), from_rows.to_dense());
+        for (x, z) in a.iter().zip(b.iter()) {
+            assert_eq!(x.to_bits(), z.to_bits(), "{x} vs {z}");
+        }
+        // a chain form of another structure is refused, not half written
+        let other = match sys.jacobian_structure() {
+            JacobianStructure::BlockTridiagonal { block, blocks, .. } => {
+                ChainJacobian::new(block, blocks + 1, false).expect("size")
+            }
+            _ => unreachable!("a chain"),
+        };
+        let mut other2 = other.clone();
+        assert!(!sys.chain_jacobian(0.3, &y, &mut other2));
+        assert_eq!(other, other2);
+    }
+    let p = ChainParams {
+        damping: 0.02,
+        normal_load: 0.7,
+        coupling: 0.3,
+    };
+    let lugre = LuGre::new(Stribeck::new(0.4, 0.3, 0.01, 2.0)?, 1e4, 100.0, 0.5)?;
+    let atan = Arctangent::new(Stribeck::coulomb(0.3)?, 100.0)?;
+    for n in [2, 3, 5] {
+        check(&Chain::open(n, lugre, Zero, p)?);
+        check(&Chain::open(n, atan, Zero, p)?);
+        if n >= 3 {
+            check(&Chain::cyclic(n, lugre, Zero, p)?);
+            check(&Chain::cyclic(n, atan, Zero, p)?);
+        }
+    }
+    check(&b30_fixed()?);
+    Ok(())
+}
+
+/// B30 without the chain form: the integrators take the block store path
+/// (pattern check, condensation from the blocks).
+struct BlocksOnly<'a, S>(&'a S);
+
+impl<S: OdeJacobian> OdeSystem for BlocksOnly<'_, S> {
+    fn dim(&self) -> usize {
+        self.0.dim()
+    }
+    fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
+        self.0.rhs(t, y, dy)
+    }
+    fn next_kink(&self, t: f64) -> Option<f64> {
+        self.0.next_kink(t)
+    }
+    fn period(&self) -> Option<f64> {
+        self.0.period()
+    }
+}
+
+impl<S: OdeJacobian> OdeJacobian for BlocksOnly<'_, S> {
+    fn jacobian(&self, t: f64, y: &[f64], jac: &mut DMatrix<f64>) {
+        self.0.jacobian(t, y, jac)
+    }
+    fn jacobian_structure(&self) -> JacobianStructure {
+        self.0.jacobian_structure()
+    }
+    fn block_jacobian(&self, t: f64, y: &[f64], jac: &mut BlockTridiagonal) -> bool {
+        self.0.block_jacobian(t, y, jac)
+    }
+}
+
+#[test]
+fn rodas4_and_rodas5p_on_the_chain_form_take_the_block_path_steps_bit_for_bit() -> Result<()> {
+    // the condensation straight from the chain form against the current path
+    // (block store, pattern check, condensation): same steps, same bits
+    let sys = b30_fixed()?;
+    let tol = Tolerances::new(1e-5, 1e-8)?;
+    let (opts, opts_blocks) = (
+        SolveOptions::new(Output::Final),
+        SolveOptions::new(Output::Final),
+    );
+    let y0 = sys.rest_state();
+    let span = (0.0, 6.0);
+    let mut direct = Rodas4::new(tol);
+    let a = solve(&sys, &mut direct, &y0, span, &opts)?;
+    let mut blocks = Rodas4::new(tol);
+    let b = solve(&BlocksOnly(&sys), &mut blocks, &y0, span, &opts_blocks)?;
+    assert!(direct.uses_block_solver() && blocks.uses_block_solver());
+    let (sa, sb) = (direct.stats(), blocks.stats());
+    assert!(sa.accepted > 100 && sa.rejected > 0, "{sa:?}");
+    assert_eq!((sa.accepted, sa.rejected), (sb.accepted, sb.rejected));
+    let (ya, yb) = (
+        a.last_state().expect("state"),
+        b.last_state().expect("state"),
+    );
+    for (x, z) in ya.iter().zip(yb) {
+        assert_eq!(x.to_bits(), z.to_bits(), "{x} vs {z}");
+    }
+    let mut direct = Rodas5p::new(tol);
+    let a = solve(&sys, &mut direct, &y0, span, &opts)?;
+    let mut blocks = Rodas5p::new(tol);
+    let b = solve(&BlocksOnly(&sys), &mut blocks, &y0, span, &opts_blocks)?;
+    assert_eq!(direct.stats().accepted, blocks.stats().accepted);
+    let (ya, yb) = (
+        a.last_state().expect("state"),
+        b.last_state().expect("state"),
+    );
+    for (x, z) in ya.iter().zip(yb) {
+        assert_eq!(x.to_bits(), z.to_bits(), "{x} vs {z}");
     }
     Ok(())
 }

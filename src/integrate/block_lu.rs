@@ -24,7 +24,7 @@
 
 use super::condensed::Condensed;
 use crate::error::{Error, Result};
-use crate::system::{BlockTridiagonal, JacobianStructure};
+use crate::system::{BlockTridiagonal, ChainJacobian, JacobianStructure};
 
 /// Largest admissible growth `max |Schur complement| / max |M|` of the block
 /// elimination before it is declared unreliable.
@@ -225,6 +225,63 @@ impl BlockTridiagonalLu {
         }
         let ok = dispatch!(&mut self.inner, c => c.factor(shift, a));
         if ok {
+            Ok(())
+        } else {
+            Err(Error::SingularMatrix {
+                t: f64::NAN,
+                h: f64::NAN,
+            })
+        }
+    }
+
+    /// Factors `σ I − J` (`σ = shift`) by the velocity condensation straight
+    /// from the chain form `J` ([`ChainJacobian`]: no block store, no pattern
+    /// check). Bit-identical to [`Self::factor_shifted`] of the block store
+    /// that [`ChainJacobian::write_blocks`] writes, whenever that one
+    /// condenses.
+    ///
+    /// Fails (factors unusable until the next successful call) with
+    /// [`Error::DimensionMismatch`] if `J` has another structure,
+    /// [`Error::Unsupported`] if the condensation is forbidden
+    /// ([`Self::set_condensation`]), and [`Error::SingularMatrix`] if a pivot
+    /// is zero or not finite or the pivots grow beyond [`GROWTH_LIMIT`]; the
+    /// block elimination of [`Self::factor_shifted`] on
+    /// [`ChainJacobian::write_blocks`] may then still succeed.
+    ///
+    /// ```
+    /// use stickslip::integrate::BlockTridiagonalLu;
+    /// use stickslip::system::ChainJacobian;
+    /// // ẋ_i = v_i, v̇_i = −x_i − (2 v_i − v_{i−1} − v_{i+1}), 4 bodies, cyclic
+    /// let mut j = ChainJacobian::new(2, 4, true)?;
+    /// for r in j.rows_mut() {
+    ///     (r.x_v, r.v_x, r.v_v, r.v_vn, r.v_vp) = (1.0, -1.0, -2.0, 1.0, 1.0);
+    /// }
+    /// let mut lu = BlockTridiagonalLu::new(j.structure())?;
+    /// lu.factor_chain_shifted(1.0, &j)?;
+    /// // (I − J)·(1, 0, 1, 0, …) = (1, 1, 1, 1, …)
+    /// let mut x = vec![1.0; 8];
+    /// lu.solve(&mut x)?;
+    /// assert!(x.chunks(2).all(|p| (p[0] - 1.0).abs() < 1e-15 && p[1].abs() < 1e-15));
+    /// # Ok::<(), stickslip::Error>(())
+    /// ```
+    pub fn factor_chain_shifted(&mut self, shift: f64, a: &ChainJacobian) -> Result<()> {
+        self.condensed_active = false;
+        if a.structure() != self.structure() {
+            return Err(Error::DimensionMismatch {
+                what: "chain Jacobian (states × bodies)",
+                expected: self.structure().dim().unwrap_or(0),
+                found: a.structure().dim().unwrap_or(0),
+            });
+        }
+        let allow = self.condense;
+        let Some(c) = self.condensed.as_mut().filter(|_| allow) else {
+            return Err(Error::Unsupported {
+                what: "the chain-form factorisation with the condensation forbidden",
+                reason: "factor the block store with factor_shifted",
+            });
+        };
+        if c.factor_chain(shift, a) {
+            self.condensed_active = true;
             Ok(())
         } else {
             Err(Error::SingularMatrix {
@@ -868,6 +925,107 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// A random chain-form Jacobian: every one of the 13 entries per body
+    /// random, also those of neighbours an open chain does not have (which
+    /// both paths must ignore).
+    fn random_chain_form(b: usize, n: usize, cyclic: bool, seed: u64) -> ChainJacobian {
+        let mut s = seed;
+        let mut j = ChainJacobian::new(b, n, cyclic).expect("size");
+        for r in j.rows_mut() {
+            let mut e = || lcg(&mut s);
+            *r = crate::system::ChainRow {
+                x_x: e(),
+                x_v: e(),
+                v_x: e(),
+                v_v: e(),
+                v_z: e(),
+                v_xn: e(),
+                v_vn: e(),
+                v_xp: e(),
+                v_vp: e(),
+                v_zp: e(),
+                z_v: e(),
+                z_z: e(),
+                z_vn: e(),
+            };
+            if b == 2 {
+                (r.v_z, r.v_zp, r.z_v, r.z_z, r.z_vn) = (0.0, 0.0, 0.0, 0.0, 0.0);
+            }
+        }
+        j
+    }
+
+    #[test]
+    fn chain_form_factors_equal_the_block_path_bit_for_bit_and_match_dense_lu() {
+        // the current path (block store, pattern check, condensation) and the
+        // dense LU with partial pivoting as the two oracles
+        for b in [2, 3] {
+            for n in [1, 2, 3, 4, 7, 30] {
+                for cyclic in [false, true] {
+                    if cyclic && n < 3 {
+                        continue;
+                    }
+                    let j = random_chain_form(b, n, cyclic, 11 + (b * 100 + n) as u64);
+                    let mut a = BlockTridiagonal::with_structure(j.structure()).expect("blocks");
+                    j.write_blocks(&mut a).expect("structure");
+                    let mut via_blocks = BlockTridiagonalLu::new(a.structure()).expect("structure");
+                    via_blocks.factor_shifted(6.0, &a).expect("regular");
+                    assert!(via_blocks.is_condensed(), "b {b} n {n} cyclic {cyclic}");
+                    let mut direct = BlockTridiagonalLu::new(j.structure()).expect("structure");
+                    direct.factor_chain_shifted(6.0, &j).expect("regular");
+                    assert!(direct.is_condensed());
+                    let mut s = 23u64;
+                    let rhs: Vec<f64> = (0..a.dim()).map(|_| lcg(&mut s)).collect();
+                    let (mut x, mut y) = (rhs.clone(), rhs.clone());
+                    direct.solve(&mut x).expect("length");
+                    via_blocks.solve(&mut y).expect("length");
+                    assert_eq!(x, y, "b {b} n {n} cyclic {cyclic}: not bit-identical");
+                    let d = dense_solve(&a, 6.0, &rhs);
+                    for i in 0..a.dim() {
+                        assert!(
+                            (x[i] - d[i]).abs() < 1e-12,
+                            "b {b} n {n} cyclic {cyclic} entry {i}: {} vs {}",
+                            x[i],
+                            d[i]
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn chain_form_failures_are_reported() {
+        let j = ChainJacobian::new(3, 5, true).expect("size");
+        let mut lu = BlockTridiagonalLu::new(j.structure()).expect("structure");
+        // shift 0 of the zero matrix: singular; shift 2: 2 I
+        assert!(matches!(
+            lu.factor_chain_shifted(0.0, &j),
+            Err(Error::SingularMatrix { .. })
+        ));
+        assert!(!lu.is_condensed());
+        lu.factor_chain_shifted(2.0, &j).expect("regular");
+        let mut x = vec![2.0; 15];
+        lu.solve(&mut x).expect("length");
+        assert!(x.iter().all(|v| (v - 1.0).abs() < 1e-15));
+        // another structure, a forbidden condensation, a non-finite entry
+        let other = ChainJacobian::new(3, 5, false).expect("size");
+        assert!(matches!(
+            lu.factor_chain_shifted(2.0, &other),
+            Err(Error::DimensionMismatch { .. })
+        ));
+        lu.set_condensation(false);
+        assert!(matches!(
+            lu.factor_chain_shifted(2.0, &j),
+            Err(Error::Unsupported { .. })
+        ));
+        lu.set_condensation(true);
+        let mut bad = j.clone();
+        bad.rows_mut()[2].v_v = f64::NAN;
+        assert!(lu.factor_chain_shifted(2.0, &bad).is_err());
+        assert!(!lu.is_condensed());
     }
 
     #[test]

@@ -41,7 +41,7 @@
 //! then uses the block elimination.
 
 use super::block_lu::GROWTH_LIMIT;
-use crate::system::BlockTridiagonal;
+use crate::system::{BlockTridiagonal, ChainJacobian, ChainRow};
 
 /// The factors of one body (velocity row `i`), stored together: one
 /// cache line and a half per body, read in order by a solve.
@@ -81,6 +81,8 @@ pub(crate) struct Condensed {
     bodies: Vec<Body>,
     /// Inverse of the border pivot (cyclic).
     sinv: f64,
+    /// The chain entries taken from a block store ([`Self::factor`]).
+    rows: Vec<ChainRow>,
 }
 
 impl Condensed {
@@ -95,6 +97,7 @@ impl Condensed {
             cyclic,
             bodies: vec![Body::default(); blocks],
             sinv: 0.0,
+            rows: vec![ChainRow::default(); blocks],
         })
     }
 
@@ -108,83 +111,91 @@ impl Condensed {
         {
             return false;
         }
+        // the pattern check and the chain entries into `rows` (moved out and
+        // back: no allocation), then the factorisation of the chain form
+        let mut rows = std::mem::take(&mut self.rows);
+        rows.resize(self.bodies.len(), ChainRow::default());
+        let ok = match self.b {
+            2 => chain_rows::<2>(a, self.cyclic, &mut rows),
+            _ => chain_rows::<3>(a, self.cyclic, &mut rows),
+        } && self.factor_rows(shift, &rows);
+        self.rows = rows;
+        ok
+    }
+
+    /// Factors `shift·I − J` with `J` given in the chain form (no pattern
+    /// check: the form has only the chain's entries); `false` if `J` has
+    /// another structure, a pivot is zero or not finite, or the pivots grow
+    /// beyond [`GROWTH_LIMIT`] times the largest entry. The same operations
+    /// on the same entries as [`Self::factor`] of the block store
+    /// [`ChainJacobian::write_blocks`] writes, so the same bits.
+    pub(crate) fn factor_chain(&mut self, shift: f64, a: &ChainJacobian) -> bool {
+        if a.states() != self.b
+            || a.rows().len() != self.bodies.len()
+            || a.is_cyclic() != self.cyclic
+        {
+            return false;
+        }
+        self.factor_rows(shift, a.rows())
+    }
+
+    fn factor_rows(&mut self, shift: f64, rows: &[ChainRow]) -> bool {
         match self.b {
-            2 => self.factor_b::<2>(shift, a),
-            _ => self.factor_b::<3>(shift, a),
+            2 => self.factor_b::<false>(shift, rows),
+            _ => self.factor_b::<true>(shift, rows),
         }
     }
 
-    fn factor_b<const B: usize>(&mut self, shift: f64, a: &BlockTridiagonal) -> bool {
+    fn factor_b<const Z3: bool>(&mut self, shift: f64, rows: &[ChainRow]) -> bool {
         let n = self.bodies.len();
+        if rows.len() != n {
+            return false;
+        }
         let cyc = self.cyclic;
-        let z3 = B == 3;
         let has_up = |i: usize| cyc || i + 1 < n;
         let has_lo = |i: usize| cyc || i > 0;
         let mut scale = shift.abs();
-        // pass 1: pattern, the local eliminations of x_i and z_i
-        for (i, body) in self.bodies.iter_mut().enumerate() {
-            let d = &a.diagonal_block(i)[..B * B];
-            let u = &a.upper_block(i)[..B * B];
-            let l = &a.lower_block(i)[..B * B];
+        // pass 1: the local eliminations of x_i and z_i
+        for (i, (body, r)) in self.bodies.iter_mut().zip(rows).enumerate() {
             let up = has_up(i);
             let lo = has_lo(i);
-            // entries that must vanish (a NaN does not vanish): row x only
-            // (x_i, v_i); row z only (v_i, z_i, v_{i+1}); row v not z_{i+1}
-            let mut off = 0.0;
-            if up {
-                off += u[..B].iter().map(|e| e.abs()).sum::<f64>();
-            }
-            if lo {
-                off += l[..B].iter().map(|e| e.abs()).sum::<f64>();
-            }
-            if z3 {
-                off += d[2].abs() + d[6].abs();
-                if lo {
-                    off += l[6].abs() + l[7].abs() + l[8].abs();
-                }
-                if up {
-                    off += u[5].abs() + u[6].abs() + u[8].abs();
-                }
-            }
-            if off != 0.0 {
-                return false;
-            }
-            // the largest entry (the others vanish): the scale of the growth test
-            let mut big = d[0]
+            // the largest entry: the scale of the growth test
+            let mut big = r
+                .x_x
                 .abs()
-                .max(d[1].abs())
-                .max(d[B].abs())
-                .max(d[B + 1].abs());
+                .max(r.x_v.abs())
+                .max(r.v_x.abs())
+                .max(r.v_v.abs());
             if up {
-                big = big.max(u[B].abs()).max(u[B + 1].abs());
+                big = big.max(r.v_xn.abs()).max(r.v_vn.abs());
             }
             if lo {
-                big = big.max(l[B].abs()).max(l[B + 1].abs());
+                big = big.max(r.v_xp.abs()).max(r.v_vp.abs());
             }
-            if z3 {
-                big = big.max(d[5].abs()).max(d[7].abs()).max(d[8].abs());
+            if Z3 {
+                big = big.max(r.v_z.abs()).max(r.z_v.abs()).max(r.z_z.abs());
                 if up {
-                    big = big.max(u[7].abs());
+                    big = big.max(r.z_vn.abs());
                 }
                 if lo {
-                    big = big.max(l[5].abs());
+                    big = big.max(r.v_zp.abs());
                 }
             }
             scale = scale.max(big);
-            let d00 = shift - d[0];
+            let d00 = shift - r.x_x;
             if d00 == 0.0 || !d00.is_finite() {
                 return false;
             }
             body.ix = 1.0 / d00;
-            body.qx = d[1] * body.ix;
-            if z3 {
-                let d22 = shift - d[8];
+            body.qx = r.x_v * body.ix;
+            if Z3 {
+                let d22 = shift - r.z_z;
                 if d22 == 0.0 || !d22.is_finite() {
                     return false;
                 }
                 body.iz = 1.0 / d22;
-                body.tz = d[7] * body.iz;
-                body.tu = if up { u[7] * body.iz } else { 0.0 };
+                body.tz = r.z_v * body.iz;
+                body.tu = if up { r.z_vn * body.iz } else { 0.0 };
             }
         }
         if !scale.is_finite() {
@@ -197,7 +208,7 @@ impl Condensed {
         let (mut w_prev, mut g_prev) = (0.0, 0.0);
         // border row: coefficient of v_0 (corner) and of v_{n−2}, diagonal
         let (mut hb, mut ab, mut db) = (0.0, 0.0, 0.0);
-        for i in 0..n {
+        for (i, r) in rows.iter().enumerate() {
             let p = if i == 0 { n - 1 } else { i - 1 };
             let q = if i + 1 == n { 0 } else { i + 1 };
             let (pqx, pix, ptz, ptu, piz) = {
@@ -205,35 +216,32 @@ impl Condensed {
                 (b.qx, b.ix, b.tz, b.tu, b.iz)
             };
             let (qqx, qix) = (self.bodies[q].qx, self.bodies[q].ix);
-            let d = &a.diagonal_block(i)[..B * B];
-            let u = &a.upper_block(i)[..B * B];
-            let l = &a.lower_block(i)[..B * B];
             let body = &mut self.bodies[i];
             // M = shift·I − A: M_v· = −A_v· off the diagonal
-            let mut di = shift - d[B + 1] - d[B] * body.qx;
-            body.cx0 = -d[B] * body.ix;
-            if z3 {
-                di -= d[5] * body.tz;
-                body.cz0 = -d[5] * body.iz;
+            let mut di = shift - r.v_v - r.v_x * body.qx;
+            body.cx0 = -r.v_x * body.ix;
+            if Z3 {
+                di -= r.v_z * body.tz;
+                body.cz0 = -r.v_z * body.iz;
             }
             let (mut ai, mut ci) = (0.0, 0.0);
             body.cxl = 0.0;
             body.czl = 0.0;
             if has_lo(i) {
-                ai = -l[B + 1] - l[B] * pqx;
-                body.cxl = -l[B] * pix;
-                if z3 {
-                    ai -= l[5] * ptz;
-                    di -= l[5] * ptu;
-                    body.czl = -l[5] * piz;
+                ai = -r.v_vp - r.v_xp * pqx;
+                body.cxl = -r.v_xp * pix;
+                if Z3 {
+                    ai -= r.v_zp * ptz;
+                    di -= r.v_zp * ptu;
+                    body.czl = -r.v_zp * piz;
                 }
             }
             body.cxu = 0.0;
             if has_up(i) {
-                ci = -u[B + 1] - u[B] * qqx;
-                body.cxu = -u[B] * qix;
-                if z3 {
-                    ci -= d[5] * body.tu;
+                ci = -r.v_vn - r.v_xn * qqx;
+                body.cxu = -r.v_xn * qix;
+                if Z3 {
+                    ci -= r.v_z * body.tu;
                 }
             }
             growth = growth.max(ai.abs()).max(di.abs()).max(ci.abs());
@@ -280,7 +288,72 @@ impl Condensed {
         }
         growth.is_finite() && growth <= GROWTH_LIMIT * scale
     }
+}
 
+/// The chain entries of the block store `a` into `rows` (the entries of
+/// neighbours an open chain does not have as zero); `false` if an entry
+/// outside the chain's pattern does not vanish (a NaN does not vanish).
+fn chain_rows<const B: usize>(a: &BlockTridiagonal, cyc: bool, rows: &mut [ChainRow]) -> bool {
+    let n = rows.len();
+    let z3 = B == 3;
+    for (i, r) in rows.iter_mut().enumerate() {
+        let d = &a.diagonal_block(i)[..B * B];
+        let u = &a.upper_block(i)[..B * B];
+        let l = &a.lower_block(i)[..B * B];
+        let up = cyc || i + 1 < n;
+        let lo = cyc || i > 0;
+        // entries that must vanish: row x only (x_i, v_i); row z only
+        // (v_i, z_i, v_{i+1}); row v not z_{i+1}
+        let mut off = 0.0;
+        if up {
+            off += u[..B].iter().map(|e| e.abs()).sum::<f64>();
+        }
+        if lo {
+            off += l[..B].iter().map(|e| e.abs()).sum::<f64>();
+        }
+        if z3 {
+            off += d[2].abs() + d[6].abs();
+            if lo {
+                off += l[6].abs() + l[7].abs() + l[8].abs();
+            }
+            if up {
+                off += u[5].abs() + u[6].abs() + u[8].abs();
+            }
+        }
+        if off != 0.0 {
+            return false;
+        }
+        *r = ChainRow {
+            x_x: d[0],
+            x_v: d[1],
+            v_x: d[B],
+            v_v: d[B + 1],
+            ..ChainRow::default()
+        };
+        if up {
+            r.v_xn = u[B];
+            r.v_vn = u[B + 1];
+        }
+        if lo {
+            r.v_xp = l[B];
+            r.v_vp = l[B + 1];
+        }
+        if z3 {
+            r.v_z = d[5];
+            r.z_v = d[7];
+            r.z_z = d[8];
+            if up {
+                r.z_vn = u[7];
+            }
+            if lo {
+                r.v_zp = l[5];
+            }
+        }
+    }
+    true
+}
+
+impl Condensed {
     /// Solves `(σ I − A) x = r` in place with the last successful factors
     /// (`x.len()` is the dimension).
     pub(crate) fn solve(&self, x: &mut [f64]) {

@@ -44,7 +44,7 @@ use super::{
     initial_step, new_stop_time, Integrator, KinkCache, Stats, Stepper, Tolerances,
 };
 use crate::error::{positive, Error, Result};
-use crate::system::{BlockTridiagonal, OdeJacobian};
+use crate::system::{BlockTridiagonal, ChainJacobian, OdeJacobian};
 
 /// Largest number of stages of a tableau.
 pub(crate) const MAX_STAGES: usize = 8;
@@ -268,6 +268,12 @@ pub struct Rosenbrock<M: RosenbrockMethod> {
     /// are then empty until a block factorisation fails.
     blocks: Option<BlockTridiagonal>,
     block_lu: Option<BlockTridiagonalLu>,
+    /// The Jacobian in the chain form, if the system writes it
+    /// ([`OdeJacobian::chain_jacobian`]); `blocks` is then filled from it
+    /// only when its condensation fails.
+    chain: Option<ChainJacobian>,
+    /// Whether `blocks` holds the current Jacobian.
+    blocks_current: bool,
     /// Whether `jac` holds the current Jacobian (block mode copies it lazily).
     dense_current: bool,
     /// Which factors the stage solves use.
@@ -336,6 +342,8 @@ impl<M: RosenbrockMethod> Rosenbrock<M> {
             lu: DenseLu::new(0),
             blocks: None,
             block_lu: None,
+            chain: None,
+            blocks_current: false,
             dense_current: false,
             factored_blocks: false,
             jac_age: usize::MAX,
@@ -495,10 +503,20 @@ impl<M: RosenbrockMethod> Rosenbrock<M> {
 
     /// A fresh Jacobian `J(t, y)`; the factorisation and `∂F/∂t` are then stale.
     fn evaluate_jacobian<S: OdeJacobian + ?Sized>(&mut self, sys: &S) {
-        let written = match &mut self.blocks {
-            Some(b) => sys.block_jacobian(self.t, &self.y, b),
-            None => false,
-        };
+        let mut chain_written = false;
+        if let Some(c) = &mut self.chain {
+            chain_written = sys.chain_jacobian(self.t, &self.y, c);
+            if !chain_written {
+                // the system does not write the chain form: blocks from now on
+                self.chain = None;
+            }
+        }
+        let written = chain_written
+            || match &mut self.blocks {
+                Some(b) => sys.block_jacobian(self.t, &self.y, b),
+                None => false,
+            };
+        self.blocks_current = written && !chain_written;
         if written {
             self.dense_current = false;
         } else {
@@ -547,6 +565,21 @@ impl<M: RosenbrockMethod> Rosenbrock<M> {
         self.lu_h = f64::NAN;
         let fac = 1.0 / (h * M::TABLEAU.gamma);
         self.stats.lu_factorisations += 1;
+        if let (Some(c), Some(blu), Some(b)) = (&self.chain, &mut self.block_lu, &mut self.blocks) {
+            if !self.blocks_current {
+                // the condensation straight from the chain form; if it fails,
+                // the block store from the same entries decides below
+                if blu.factor_chain_shifted(fac, c).is_ok() {
+                    self.factored_blocks = true;
+                    self.lu_h = h;
+                    return true;
+                }
+                if c.write_blocks(b).is_err() {
+                    return false;
+                }
+                self.blocks_current = true;
+            }
+        }
         if let (Some(b), Some(blu)) = (&self.blocks, &mut self.block_lu) {
             if blu.factor_shifted(fac, b).is_ok() {
                 self.factored_blocks = true;
@@ -868,6 +901,11 @@ impl<M: RosenbrockMethod, S: OdeJacobian + ?Sized> Integrator<S> for Rosenbrock<
             .blocks
             .as_ref()
             .and_then(|b| BlockTridiagonalLu::new(b.structure()).ok());
+        self.chain = self
+            .block_lu
+            .as_ref()
+            .and_then(|lu| ChainJacobian::with_structure(lu.structure()));
+        self.blocks_current = false;
         if self.block_lu.is_none() {
             self.blocks = None;
             self.ensure_dense(n);

@@ -4,7 +4,9 @@
 use nalgebra::DMatrix;
 
 use super::structure::JacobianSink;
-use super::{BlockTridiagonal, FrictionSystem, JacobianStructure, OdeJacobian, OdeSystem};
+use super::{
+    BlockTridiagonal, ChainJacobian, FrictionSystem, JacobianStructure, OdeJacobian, OdeSystem,
+};
 use super::{Contact, Matrices, MechanicalSystem};
 use crate::error::{finite, non_negative, positive, Error, Result};
 use crate::excitation::{check_bodies, Excitation};
@@ -206,6 +208,49 @@ impl<L: FrictionLaw> Kernel<'_, L> {
         }
     }
 
+    /// [`Self::jacobian`] into the chain form (one [`super::ChainRow`] per body):
+    /// the same entries as [`Self::jacobian_blocks`], added in the same order,
+    /// so the same bits. `jac` has this chain's structure.
+    fn jacobian_chain(&self, y: &[f64], jac: &mut ChainJacobian) {
+        let s = self.stride;
+        jac.fill_zero();
+        let rows = jac.rows_mut();
+        for (r, &w) in rows.iter_mut().zip(self.omega) {
+            r.x_v += 1.0;
+            r.v_x += -w * w;
+            r.v_v += -2.0 * self.damping * w;
+        }
+        for (j, law) in self.laws.iter().enumerate() {
+            let (a, b) = self.ends(j);
+            let p = law.partials(&self.contact(j, y));
+            let (n, k) = (self.loads[j], self.coupling[j]);
+            // row v_a: body b is the next body of a, z_j its own
+            let sign = 1.0;
+            let ra = &mut rows[a];
+            ra.v_vn += sign * n * p.df_dv;
+            ra.v_v += -(sign * n * p.df_dv);
+            ra.v_xn += sign * k;
+            ra.v_x += -(sign * k);
+            if s == 3 {
+                ra.v_z += sign * n * p.df_dz;
+            }
+            // row v_b: body a is the previous body of b, z_j of body a
+            let sign = -1.0;
+            let rb = &mut rows[b];
+            rb.v_v += sign * n * p.df_dv;
+            rb.v_vp += -(sign * n * p.df_dv);
+            rb.v_x += sign * k;
+            rb.v_xp += -(sign * k);
+            if s == 3 {
+                rb.v_zp += sign * n * p.df_dz;
+                let ra = &mut rows[a];
+                ra.z_vn += p.dzdot_dv;
+                ra.z_v += -p.dzdot_dv;
+                ra.z_z += p.dzdot_dz;
+            }
+        }
+    }
+
     /// Block-tridiagonal structure, one block per body (cyclic chains of
     /// fewer than 3 bodies are reported dense: their corner blocks coincide
     /// with the off-diagonal ones).
@@ -334,6 +379,13 @@ macro_rules! chain_impls {
                     return false;
                 }
                 self.kernel().jacobian_blocks(y, jac);
+                true
+            }
+            fn chain_jacobian(&self, _t: f64, y: &[f64], jac: &mut ChainJacobian) -> bool {
+                if jac.structure() != self.jacobian_structure() || y.len() != self.dim() {
+                    return false;
+                }
+                self.kernel().jacobian_chain(y, jac);
                 true
             }
         }

@@ -25,7 +25,7 @@ mod structure;
 pub use chain::{Chain, ChainLayout, ChainParams, CyclicChain, Topology};
 pub use mechanical::{Contact, Matrices, MechanicalSystem};
 pub use single::{Belt, BeltContact, MassParams, Oscillator, OscillatorParams};
-pub use structure::{BlockTridiagonal, JacobianStructure, MAX_BLOCK};
+pub use structure::{BlockTridiagonal, ChainJacobian, ChainRow, JacobianStructure, MAX_BLOCK};
 
 use nalgebra::DMatrix;
 
@@ -162,6 +162,35 @@ pub trait OdeJacobian: OdeSystem {
     /// # Ok::<(), stickslip::Error>(())
     /// ```
     fn block_jacobian(&self, t: f64, y: &[f64], jac: &mut BlockTridiagonal) -> bool {
+        let _ = (t, y, jac);
+        false
+    }
+
+    /// Writes `∂F/∂y` at `(t, y)` into `jac`, the chain form of the structure
+    /// [`Self::jacobian_structure`] reports (every entry overwritten; the
+    /// entries must equal those of [`Self::block_jacobian`]), and returns
+    /// `true`. Implicit integrators then factor `σ I − J` by the velocity
+    /// condensation straight from these entries, without the block store.
+    /// The default writes nothing and returns `false` (the integrators use
+    /// [`Self::block_jacobian`]); the chains implement it.
+    ///
+    /// ```
+    /// use stickslip::prelude::*;
+    /// use stickslip::system::{BlockTridiagonal, ChainJacobian, ChainParams, CyclicChain};
+    /// let law = LuGre::new(Stribeck::new(0.4, 0.3, 0.01, 2.0)?, 1e4, 100.0, 0.0)?;
+    /// let wave = RampedHalfSine::running_wave(1.0, 0.1, 1.0, 5, 1)?;
+    /// let chain = CyclicChain::<5, _, _>::uniform(law, wave, ChainParams::default())?;
+    /// let mut rows = ChainJacobian::with_structure(chain.jacobian_structure()).expect("a chain");
+    /// let y = vec![0.01; chain.dim()];
+    /// assert!(chain.chain_jacobian(0.0, &y, &mut rows));
+    /// let mut from_rows = BlockTridiagonal::with_structure(chain.jacobian_structure()).expect("blocks");
+    /// rows.write_blocks(&mut from_rows)?;
+    /// let mut blocks = from_rows.clone();
+    /// assert!(chain.block_jacobian(0.0, &y, &mut blocks));
+    /// assert_eq!(from_rows, blocks);
+    /// # Ok::<(), stickslip::Error>(())
+    /// ```
+    fn chain_jacobian(&self, t: f64, y: &[f64], jac: &mut ChainJacobian) -> bool {
         let _ = (t, y, jac);
         false
     }

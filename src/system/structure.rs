@@ -324,6 +324,187 @@ impl BlockTridiagonal {
     }
 }
 
+/// The entries of `∂F/∂y` that one body's rows of a chain may hold (state
+/// `(x_i, v_i)` or `(x_i, v_i, z_i)` per body, contact `i` between bodies `i`
+/// and `i + 1`, `docs/model.md` sec. 4): the kinematic row `ẋ_i`, the
+/// momentum row `v̇_i` (bodies `i − 1`, `i`, `i + 1`, the internal states of
+/// contacts `i − 1` and `i`) and the internal-state row `ż_i` of contact `i`
+/// (LuGre, eq. 3 of the paper: driven by `v_i`, `v_{i+1}` and `z_i`). Names:
+/// `row_column`, `n` the next body `i + 1`, `p` the previous one `i − 1`
+/// (mod `N` for a cyclic chain; zero where the neighbour does not exist).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ChainRow {
+    /// `∂ẋ_i/∂x_i`.
+    pub x_x: f64,
+    /// `∂ẋ_i/∂v_i` (1 for `ẋ_i = v_i`).
+    pub x_v: f64,
+    /// `∂v̇_i/∂x_i`.
+    pub v_x: f64,
+    /// `∂v̇_i/∂v_i`.
+    pub v_v: f64,
+    /// `∂v̇_i/∂z_i` (three states per body).
+    pub v_z: f64,
+    /// `∂v̇_i/∂x_{i+1}`.
+    pub v_xn: f64,
+    /// `∂v̇_i/∂v_{i+1}`.
+    pub v_vn: f64,
+    /// `∂v̇_i/∂x_{i−1}`.
+    pub v_xp: f64,
+    /// `∂v̇_i/∂v_{i−1}`.
+    pub v_vp: f64,
+    /// `∂v̇_i/∂z_{i−1}` (three states per body).
+    pub v_zp: f64,
+    /// `∂ż_i/∂v_i` (three states per body).
+    pub z_v: f64,
+    /// `∂ż_i/∂z_i` (three states per body).
+    pub z_z: f64,
+    /// `∂ż_i/∂v_{i+1}` (three states per body).
+    pub z_vn: f64,
+}
+
+/// The Jacobian of a chain in its own sparse form: one [`ChainRow`] per body,
+/// the thirteen entries the chain's sparsity allows (of the 27 of a
+/// 3 × 3 block row). Implicit integrators condense `σ I − J` of this form
+/// onto the velocities without building and checking the block store
+/// ([`OdeJacobian::chain_jacobian`](super::OdeJacobian::chain_jacobian)).
+///
+/// ```
+/// use stickslip::system::{BlockTridiagonal, ChainJacobian};
+/// let mut j = ChainJacobian::new(3, 4, true)?;
+/// j.rows_mut()[0].z_vn = 2.0; // ∂ż_0/∂v_1
+/// let mut b = BlockTridiagonal::new(3, 4, true)?;
+/// j.write_blocks(&mut b)?;
+/// assert_eq!(b.get(2, 4), 2.0);
+/// # Ok::<(), stickslip::Error>(())
+/// ```
+#[derive(Debug, Clone, PartialEq)]
+pub struct ChainJacobian {
+    b: usize,
+    cyclic: bool,
+    rows: Vec<ChainRow>,
+}
+
+impl ChainJacobian {
+    /// Zero Jacobian of `bodies` bodies of `states` (2 or 3) states; a cyclic
+    /// chain needs `bodies ≥ 3`, an open one `bodies ≥ 1`.
+    pub fn new(states: usize, bodies: usize, cyclic: bool) -> Result<Self> {
+        if states != 2 && states != 3 {
+            return Err(Error::Unsupported {
+                what: "a chain Jacobian with other than 2 or 3 states per body",
+                reason: "the chain form is (x, v) or (x, v, z) per body",
+            });
+        }
+        let min = if cyclic { 3 } else { 1 };
+        if bodies < min {
+            return Err(Error::DimensionMismatch {
+                what: "bodies of a chain Jacobian",
+                expected: min,
+                found: bodies,
+            });
+        }
+        if bodies.checked_mul(states).is_none() {
+            return Err(Error::DimensionMismatch {
+                what: "bodies of a chain Jacobian",
+                expected: usize::MAX / states,
+                found: bodies,
+            });
+        }
+        Ok(Self {
+            b: states,
+            cyclic,
+            rows: vec![ChainRow::default(); bodies],
+        })
+    }
+
+    /// A zero Jacobian for `structure` (block size 2 or 3); `None` otherwise.
+    pub fn with_structure(structure: JacobianStructure) -> Option<Self> {
+        match structure {
+            JacobianStructure::BlockTridiagonal {
+                block,
+                blocks,
+                cyclic,
+            } => Self::new(block, blocks, cyclic).ok(),
+            JacobianStructure::Dense => None,
+        }
+    }
+
+    /// The block structure of the same matrix.
+    pub fn structure(&self) -> JacobianStructure {
+        JacobianStructure::BlockTridiagonal {
+            block: self.b,
+            blocks: self.rows.len(),
+            cyclic: self.cyclic,
+        }
+    }
+
+    /// States per body (2 or 3).
+    pub fn states(&self) -> usize {
+        self.b
+    }
+    /// Whether the last body couples back to the first.
+    pub fn is_cyclic(&self) -> bool {
+        self.cyclic
+    }
+    /// One row set per body.
+    pub fn rows(&self) -> &[ChainRow] {
+        &self.rows
+    }
+    /// [`Self::rows`], mutably.
+    pub fn rows_mut(&mut self) -> &mut [ChainRow] {
+        &mut self.rows
+    }
+    /// Sets every entry to zero.
+    pub fn fill_zero(&mut self) {
+        self.rows.fill(ChainRow::default());
+    }
+
+    /// Writes the matrix into the block store `out` of the same structure
+    /// (every entry of `out` is overwritten; the entries of neighbours an
+    /// open chain does not have are ignored).
+    pub fn write_blocks(&self, out: &mut BlockTridiagonal) -> Result<()> {
+        if out.structure() != self.structure() {
+            return Err(Error::DimensionMismatch {
+                what: "block store of a chain Jacobian",
+                expected: self.structure().dim().unwrap_or(0),
+                found: out.dim(),
+            });
+        }
+        out.fill_zero();
+        let (s, n, cyc) = (self.b, self.rows.len(), self.cyclic);
+        let s2 = s * s;
+        let [diag, upper, lower] = out.parts_mut();
+        for (i, r) in self.rows.iter().enumerate() {
+            let d = &mut diag[s2 * i..s2 * (i + 1)];
+            d[0] = r.x_x;
+            d[1] = r.x_v;
+            d[s] = r.v_x;
+            d[s + 1] = r.v_v;
+            if s == 3 {
+                d[5] = r.v_z;
+                d[7] = r.z_v;
+                d[8] = r.z_z;
+            }
+            if cyc || i + 1 < n {
+                let u = &mut upper[s2 * i..s2 * (i + 1)];
+                u[s] = r.v_xn;
+                u[s + 1] = r.v_vn;
+                if s == 3 {
+                    u[7] = r.z_vn;
+                }
+            }
+            if cyc || i > 0 {
+                let l = &mut lower[s2 * i..s2 * (i + 1)];
+                l[s] = r.v_xp;
+                l[s + 1] = r.v_vp;
+                if s == 3 {
+                    l[5] = r.v_zp;
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
 /// Storage a model writes its Jacobian entries into: a dense matrix, or the
 /// block-(cyclic-)tridiagonal store whose structure was detected from those
 /// same entries (so no entry falls outside it).
