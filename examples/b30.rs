@@ -33,6 +33,13 @@
 //! the block store and condense it after a pattern check (the path before the
 //! chain form, for before/after ratios in one build); the default `chain`
 //! condenses straight from the chain form. Same steps, same bits.
+//!
+//! `--reversals` (with `--integrator rodas4|rodas5p`, any `--n`) steps the
+//! chain one accepted step at a time and counts, per step, the contacts
+//! whose relative velocity changes sign over it (velocity reversals): the
+//! share of steps and of rejections that contain a reversal somewhere in the
+//! chain, and the mean step size with and without one (docs/performance.md,
+//! N-scaling: why one global step follows the reversals).
 
 use std::process::ExitCode;
 use std::time::Instant;
@@ -58,6 +65,8 @@ struct Args {
     reuse: JacobianReuse,
     /// `--jacobian blocks`: hide the chain form (the block store path).
     blocks_only: bool,
+    /// `--reversals`: count the velocity reversals per step.
+    reversals: bool,
 }
 
 const USAGE: &str = "b30: the B30 benchmark (cyclic LuGre chain) as one JSON line
@@ -66,6 +75,7 @@ usage: b30 [--integrator rodas4|rodas4-dense|rodas5p|ros34pw2|dopri5] [--rtol R]
            [--n N] [--t-end T] [--omega W] [--repeat K] [--no-state] [--mechanical]
            [--jac-age A] [--h-ratio Q]   (ros34pw2: Jacobian reuse policy)
            [--jacobian chain|blocks]     (blocks: the block store path, for comparisons)
+           [--reversals]                 (velocity reversals per step; rodas4|rodas5p)
        b30 --sweep K [--t-end T]      (feature `parallel`: K runs, 1 thread vs all)
 
 defaults: rodas4, rtol 1e-6, atol 1e-9, N 30, T 200, omega 1, K 1";
@@ -84,6 +94,7 @@ fn parse() -> Result<Option<Args>, String> {
         mechanical: false,
         reuse: JacobianReuse::default(),
         blocks_only: false,
+        reversals: false,
     };
     let mut it = std::env::args().skip(1);
     while let Some(flag) = it.next() {
@@ -105,6 +116,7 @@ fn parse() -> Result<Option<Args>, String> {
             "--repeat" => a.repeat = num::<usize>("--repeat", value("--repeat")?)?.max(1),
             "--no-state" => a.state = false,
             "--mechanical" => a.mechanical = true,
+            "--reversals" => a.reversals = true,
             "--sweep" => a.sweep = num("--sweep", value("--sweep")?)?,
             "--jac-age" => a.reuse.max_age = num("--jac-age", value("--jac-age")?)?,
             "--h-ratio" => a.reuse.h_ratio = num("--h-ratio", value("--h-ratio")?)?,
@@ -231,6 +243,9 @@ fn main() -> ExitCode {
             let chain = CyclicChain::<30, _, _>::uniform(law, wave, params)?;
             return compare_mechanical(&chain, &a);
         }
+        if a.reversals {
+            return reversals(&Chain::cyclic(a.n, law, wave, params)?, &a);
+        }
         match (a.n == 30, a.blocks_only) {
             // the compile-time size of the issue's case
             (true, false) => run_all(&CyclicChain::<30, _, _>::uniform(law, wave, params)?, &a),
@@ -252,6 +267,94 @@ fn main() -> ExitCode {
             ExitCode::FAILURE
         }
     }
+}
+
+/// `--reversals`: one accepted step at a time; per step the contacts whose
+/// relative velocity changes sign between its two ends.
+fn reversals<S: OdeJacobian + FrictionSystem>(sys: &S, a: &Args) -> stickslip::Result<String> {
+    let tol = Tolerances::new(a.rtol, a.atol)?;
+    let y0 = sys.rest_state();
+    match a.integrator.as_str() {
+        "rodas4" => count_reversals(sys, &mut Rodas4::new(tol), &y0, a),
+        "rodas5p" => count_reversals(sys, &mut Rodas5p::new(tol), &y0, a),
+        _ => Err(stickslip::Error::Unsupported {
+            what: "integrator of --reversals",
+            reason: "use rodas4 or rodas5p",
+        }),
+    }
+}
+
+fn count_reversals<S: OdeJacobian + FrictionSystem, I: Integrator<S>>(
+    sys: &S,
+    it: &mut I,
+    y0: &[f64],
+    a: &Args,
+) -> stickslip::Result<String> {
+    let m = sys.contacts();
+    it.init(sys, 0.0, y0, a.t_end)?;
+    let mut vrel: Vec<f64> = (0..m).map(|j| sys.relative_velocity(j, y0)).collect();
+    // steps with / without a reversal: count, rejections before them, Σ h
+    let (mut with, mut without) = ([0usize; 2], [0usize; 2]);
+    let (mut h_with, mut h_without) = (0.0, 0.0);
+    let (mut total, mut most) = (0usize, 0usize);
+    let mut rejected = 0;
+    while it.t() < a.t_end {
+        let t0 = it.t();
+        it.step(sys)?;
+        let h = it.t() - t0;
+        let rej = it.stats().rejected - rejected;
+        rejected = it.stats().rejected;
+        let y = it.state();
+        let mut k = 0;
+        for (j, v) in vrel.iter_mut().enumerate() {
+            let w = sys.relative_velocity(j, y);
+            // a sign change (a contact at rest on one end counts as none)
+            if *v * w < 0.0 {
+                k += 1;
+            }
+            *v = w;
+        }
+        total += k;
+        most = most.max(k);
+        if k > 0 {
+            with[0] += 1;
+            with[1] += rej;
+            h_with += h;
+        } else {
+            without[0] += 1;
+            without[1] += rej;
+            h_without += h;
+        }
+    }
+    let s = it.stats();
+    let steps = (with[0] + without[0]).max(1) as f64;
+    Ok(format!(
+        "{{\"case\":\"B30-reversals\",\"integrator\":\"{}\",\"n\":{},\"rtol\":{:e},\"atol\":{:e},\
+         \"t_end\":{},\"accepted\":{},\"rejected\":{},\"steps_with_reversal\":{},\
+         \"rejected_before_steps_with_reversal\":{},\"steps_without\":{},\
+         \"rejected_before_steps_without\":{},\"share_of_steps_with_reversal\":{:.4},\
+         \"share_of_time_in_steps_with_reversal\":{:.4},\"mean_h_with\":{:.4e},\
+         \"mean_h_without\":{:.4e},\"reversals\":{},\"reversals_per_unit_time_per_contact\":{:.4},\
+         \"most_reversals_in_one_step\":{}}}",
+        a.integrator,
+        a.n,
+        a.rtol,
+        a.atol,
+        a.t_end,
+        s.accepted,
+        s.rejected,
+        with[0],
+        with[1],
+        without[0],
+        without[1],
+        with[0] as f64 / steps,
+        h_with / a.t_end,
+        h_with / with[0].max(1) as f64,
+        h_without / without[0].max(1) as f64,
+        total,
+        total as f64 / a.t_end / m as f64,
+        most
+    ))
 }
 
 /// A system with its chain form hidden (`--jacobian blocks`): everything

@@ -34,8 +34,12 @@
 //! 40 flops per body and a solve about 25, against about 400 and 90 of the
 //! 3 × 3 block elimination.
 //!
-//! The pattern is checked entry by entry at every factorisation (a matrix of
-//! another pattern is refused, not approximated), and, as in the block
+//! From a block store the pattern is checked entry by entry at every
+//! factorisation (a matrix of another pattern is refused, not approximated)
+//! and the 13 entries per body are taken into the chain form
+//! ([`ChainJacobian`]); a system that writes the chain form itself
+//! ([`crate::system::OdeJacobian::chain_jacobian`]) skips both, and the same
+//! operations on the same entries give the same bits. As in the block
 //! elimination, pivots that are zero, not finite, or grow beyond
 //! [`GROWTH_LIMIT`] times the largest entry of `M` are refused; the caller
 //! then uses the block elimination.
