@@ -201,3 +201,59 @@ fn front_walk_bounds_the_iterations_of_long_slip_fronts() {
         assert!(w <= 10, "front walk: {most:?}");
     }
 }
+
+/// Above 256 contacts the banded path takes `G_jj` from the `O(N)`
+/// selected inversion of `W` (`docs/model.md`, "Banded Delassus operator").
+/// On a 300-dof ring of three-dof contacts (each the motion of dof `i`
+/// against the mean of its neighbours, `w = ½e_{i−1} − e_i + ½e_{i+1}`,
+/// dofs two apart in one contact, also across the ring's closure) with
+/// unequal loads and a consistent mass matrix, the single-contact condition `max_j h N_j L_j G_jj` of
+/// (MJ-8) equals the dense path's, whose `G` is formed column by column
+/// from a dense LU of `W` (the oracle). Before the fix the pair
+/// `(i − 1, i + 1)` read the corner entry of `W⁻¹`: 2.4 % low here.
+#[test]
+fn banded_diagonal_of_three_dof_contacts_equals_the_dense_one() {
+    let n = 300;
+    let kappa = presets::kappa_open();
+    let mut k = Vec::new();
+    for i in 0..n {
+        let j = (i + 1) % n;
+        k.push((i, i, 1.0 + 2.0 * kappa));
+        k.push((i, j, -kappa));
+        k.push((j, i, -kappa));
+    }
+    // a consistent (tridiagonal) mass matrix couples neighbours in W at any h
+    let mut m: Vec<(usize, usize, f64)> = (0..n)
+        .map(|i| (i, i, 1.0 + 0.01 * (i % 7) as f64))
+        .collect();
+    for i in 0..n {
+        let j = (i + 1) % n;
+        m.push((i, j, 0.3));
+        m.push((j, i, 0.3));
+    }
+    // a gentle Stribeck slope: the O(N) bound proves (MJ-8), so the banded
+    // path keeps the fast diagonal (no column-by-column fallback)
+    let law = CoulombStribeck::new(Stribeck::new(0.4, 0.3, 1.0, 2.0).unwrap());
+    let contacts: Vec<_> = (0..n)
+        .map(|i| {
+            let dir = vec![((i + n - 1) % n, 0.5), (i, -1.0), ((i + 1) % n, 0.5)];
+            Contact::new(dir, 1.0 + 0.001 * ((i * 37) % 101) as f64, law).unwrap()
+        })
+        .collect();
+    let sys = MechanicalSystem::new(
+        Matrices::from_triplets(n, &m, &[], &k).unwrap(),
+        contacts,
+        Zero,
+    )
+    .unwrap();
+    let settings = MoreauJeanSettings::new(1e-2).unwrap();
+    let dense = MoreauJean::new(&sys, settings.delassus(DelassusForm::Dense)).unwrap();
+    let banded = MoreauJean::new(&sys, settings.delassus(DelassusForm::Banded)).unwrap();
+    assert!(banded.is_banded() && !dense.is_banded());
+    let (d, b) = (dense.uniqueness().diagonal, banded.uniqueness().diagonal);
+    assert!(banded.uniqueness().unique() && !banded.uniqueness().exact);
+    assert!(
+        d > 0.0 && (b - d).abs() <= 1e-12 * d,
+        "banded {b} vs dense {d}"
+    );
+}

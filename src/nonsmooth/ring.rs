@@ -22,10 +22,14 @@
 //!
 //! Only the diagonal `G_jj` and the uniqueness bound (MJ-8) need `G` itself.
 //! `G_jj = Σ_{a,b} w_ja w_jb (W⁻¹)_ab` needs the entries of `W⁻¹` between
-//! neighbouring dofs only: the selected inversion of the symmetric
+//! dofs of one contact only — neighbours of its anchor, so at most two
+//! apart (a three-dof contact `{i−1, i, i+1}` pairs `i − 1` with `i + 1`):
+//! the selected inversion of the symmetric
 //! tridiagonal part `T = L D Lᵀ` (Takahashi's recurrence,
 //! `Z_{i,i+1} = −l_i Z_{i+1,i+1}`, `Z_ii = 1/d_i + l_i² Z_{i+1,i+1}`, with
-//! `l_i = T_{i,i+1}/d_i`), corrected for the two corner entries `c` of a
+//! `l_i = T_{i,i+1}/d_i`, and one step further `Z_{i,i+2} = −l_i Z_{i+1,i+2}`;
+//! pairs across a ring's corner from the columns `T⁻¹ e_0`, `T⁻¹ e_{n−1}`),
+//! corrected for the two corner entries `c` of a
 //! ring by the Sherman–Morrison–Woodbury formula
 //! `W⁻¹ = Z − Z U (C⁻¹ + UᵀZU)⁻¹ UᵀZ`, `U = [e_0, e_{n−1}]`,
 //! `C = [[0, c], [c, 0]]` (two more tridiagonal solves): `O(N)` in all
@@ -265,16 +269,17 @@ impl Ring {
             }
         };
         let c = self.w_corner;
-        // T⁻¹ e_{n−1}: its entry 0 is Z_{0,n−1} (a contact across the corner)
+        // T⁻¹ e_{n−1} and T⁻¹ e_0: the columns Z_{·,n−1} and Z_{·,0}, which hold
+        // the pairs across the corner (cyclic distance 1 or 2: (0, n−1),
+        // (1, n−1), (0, n−2)), and the Woodbury correction
         let mut y1 = vec![0.0; n];
         y1[n - 1] = 1.0;
         solve_t(&mut y1);
-        let mut y0 = Vec::new();
+        let mut y0 = vec![0.0; n];
+        y0[0] = 1.0;
+        solve_t(&mut y0);
         let mut s = [[0.0; 2]; 2];
         if c != 0.0 {
-            y0 = vec![0.0; n];
-            y0[0] = 1.0;
-            solve_t(&mut y0);
             // S = (C⁻¹ + UᵀZU)⁻¹, C⁻¹ = [[0, 1/c], [1/c, 0]]
             let a = [[y0[0], y1[0] + 1.0 / c], [y0[n - 1] + 1.0 / c, y1[n - 1]]];
             let det = a[0][0] * a[1][1] - a[0][1] * a[1][0];
@@ -286,16 +291,28 @@ impl Ring {
                 [-a[1][0] / det, a[0][0] / det],
             ];
         }
-        // (W⁻¹)_ab for neighbours a, b
+        // (W⁻¹)_ab for dofs a, b of one contact: neighbours of its anchor, so
+        // |a − b| ≤ 2 cyclically (a three-dof contact {i−1, i, i+1} pairs
+        // i − 1 with i + 1)
         let winv = |a: usize, b: usize| -> f64 {
             let (lo, hi) = (a.min(b), a.max(b));
             let zab = if lo == hi {
                 z_ii[lo]
             } else if hi == lo + 1 {
                 z_up[lo]
+            } else if hi == lo + 2 {
+                // Takahashi one further: Z_{i,i+2} = −l_i Z_{i+1,i+2}
+                -l[lo] * z_up[lo + 1]
+            } else if hi == n - 1 {
+                // across the corner: Z_{lo,n−1} = (T⁻¹ e_{n−1})_lo
+                y1[lo]
+            } else if lo == 0 {
+                // Z_{0,hi} = (T⁻¹ e_0)_hi
+                y0[hi]
             } else {
-                // the ring's corner pair (0, n − 1): Z_{0,n−1} = (T⁻¹ e_{n−1})_0
-                y1[0]
+                // not a pair of one banded contact (detect excludes it): the
+                // caller falls back on the columns
+                f64::NAN
             };
             if c == 0.0 {
                 return zab;
@@ -498,6 +515,158 @@ mod tests {
             let exact = sym.symmetric_eigenvalues().max();
             let bound = ring.gamma_bound(0.1, &d).expect("W diagonally dominant");
             assert!(bound >= exact * (1.0 - 1e-12), "{bound} < {exact}");
+        }
+    }
+
+    /// A symmetric, diagonally dominant (cyclic-)tridiagonal `W` of `n`
+    /// dofs with unequal entries; corner `corner` (0 for a chain).
+    fn banded_w(n: usize, corner: f64) -> DMatrix<f64> {
+        let mut w = DMatrix::<f64>::zeros(n, n);
+        for i in 0..n {
+            w[(i, i)] = 2.2 + 0.13 * (i % 5) as f64;
+            if i + 1 < n {
+                let e = -0.35 - 0.07 * (i % 3) as f64;
+                w[(i, i + 1)] = e;
+                w[(i + 1, i)] = e;
+            }
+        }
+        if corner != 0.0 {
+            w[(0, n - 1)] += corner;
+            w[(n - 1, 0)] += corner;
+        }
+        w
+    }
+
+    /// `G = H W⁻¹ Hᵀ` formed dense from `W⁻¹` by nalgebra's LU: the oracle,
+    /// independent of the banded factorisation, the selected inversion and
+    /// the Woodbury correction.
+    fn dense_g(w: &DMatrix<f64>, dirs: &[Vec<(usize, f64)>]) -> DMatrix<f64> {
+        let n = w.nrows();
+        let winv = w.clone().lu().try_inverse().expect("W regular");
+        let mut hm = DMatrix::<f64>::zeros(dirs.len(), n);
+        for (j, d) in dirs.iter().enumerate() {
+            for &(i, wt) in d {
+                hm[(j, i)] += wt;
+            }
+        }
+        &hm * winv * hm.transpose()
+    }
+
+    /// The fast diagonal, every column and the `O(N)` bound on `γ` against
+    /// the dense `G`, on rings and chains whose contacts join dofs one
+    /// apart, two apart through a middle dof (three-dof contacts
+    /// `{i−1, i, i+1}`, e.g. a node between two blades, also across the
+    /// ring's corner on both sides), and mixed.
+    #[test]
+    fn fast_diagonal_and_columns_equal_dense_g_for_one_and_two_apart_contacts() {
+        // contact j of n dofs: 2-dof (j, j+1), or 3-dof centred on j
+        let two = |n: usize, j: usize| vec![(j, -1.0), ((j + 1) % n, 1.0 + 0.1 * (j % 4) as f64)];
+        let three = |n: usize, j: usize| {
+            vec![
+                ((j + n - 1) % n, 0.5 + 0.05 * (j % 3) as f64),
+                (j, -1.0),
+                ((j + 1) % n, 0.7 - 0.1 * (j % 2) as f64),
+            ]
+        };
+        // (label, n, corner of W, contacts)
+        let mut cases: Vec<(&str, usize, f64, Vec<Vec<(usize, f64)>>)> = Vec::new();
+        for (n, corner) in [(9usize, -0.3), (9, 0.0), (4, -0.25), (5, 0.0), (3, -0.2)] {
+            cases.push(("one apart", n, corner, (0..n).map(|j| two(n, j)).collect()));
+            cases.push((
+                "two apart",
+                n,
+                corner,
+                (0..n).map(|j| three(n, j)).collect(),
+            ));
+            cases.push((
+                "mixed",
+                n,
+                corner,
+                (0..n)
+                    .map(|j| if j % 2 == 0 { three(n, j) } else { two(n, j) })
+                    .collect(),
+            ));
+        }
+        // a chain with 3-dof contacts inside only, and two contacts per anchor
+        let n = 8;
+        cases.push((
+            "chain, two apart",
+            n,
+            0.0,
+            (1..n - 1).map(|j| three(n, j)).collect(),
+        ));
+        let mut both: Vec<Vec<(usize, f64)>> = (1..n - 1).map(|j| three(n, j)).collect();
+        both.extend((0..n - 1).map(|j| two(n, j)));
+        cases.push(("chain, mixed, two per anchor", n, 0.0, both));
+        // a long ring: the corner far from most contacts
+        let n = 40;
+        cases.push((
+            "long ring, mixed",
+            n,
+            -0.4,
+            (0..n)
+                .map(|j| if j % 3 == 0 { three(n, j) } else { two(n, j) })
+                .collect(),
+        ));
+        for (label, n, corner, dirs) in cases {
+            let w = banded_w(n, corner);
+            let g = dense_g(&w, &dirs);
+            let m = dirs.len();
+            let mut ring = Ring::detect(&w, &dirs).expect("banded");
+            let big = g.amax();
+            let mut col = vec![0.0; m];
+            for j in 0..m {
+                ring.column(j, &mut col);
+                for i in 0..m {
+                    assert!(
+                        (col[i] - g[(i, j)]).abs() <= 1e-12 * big,
+                        "{label}, n {n}: G[{i},{j}] column {} vs dense {}",
+                        col[i],
+                        g[(i, j)]
+                    );
+                }
+            }
+            assert!(ring.diagonal_fast(), "{label}, n {n}");
+            for j in 0..m {
+                let (fast, exact) = (ring.diag(j), g[(j, j)]);
+                assert!(
+                    (fast - exact).abs() <= 1e-12 * exact.abs(),
+                    "{label}, n {n}, corner {corner}: fast G[{j},{j}] = {fast}, dense {exact}"
+                );
+            }
+            // the O(N) bound lies above the exact γ of the dense G
+            let d: Vec<f64> = (0..m).map(|j| 0.5 + 0.3 * (j % 4) as f64).collect();
+            let h = 0.05;
+            let s = DMatrix::from_fn(m, m, |i, k| {
+                h * (d[i] * d[k]).sqrt() * 0.5 * (g[(i, k)] + g[(k, i)])
+            });
+            let exact = s.symmetric_eigenvalues().max();
+            let bound = ring.gamma_bound(h, &d).expect("W diagonally dominant");
+            assert!(
+                bound >= exact * (1.0 - 1e-12),
+                "{label}, n {n}: bound {bound} < exact γ {exact}"
+            );
+        }
+    }
+
+    /// Contacts whose dofs lie two apart *without* the middle dof (blade
+    /// `2i` to blade `2i + 2` past a node, `w = e_{2i+2} − e_{2i}`) have no
+    /// anchor all their dofs neighbour: the banded form is refused (the
+    /// dense path takes them), on a chain and on a ring.
+    #[test]
+    fn contacts_two_apart_without_the_middle_dof_are_not_banded() {
+        for corner in [0.0, -0.3] {
+            let n = 10;
+            let w = banded_w(n, corner);
+            let dirs: Vec<Vec<(usize, f64)>> = (0..n / 2 - 1)
+                .map(|i| vec![(2 * i, -1.0), (2 * i + 2, 1.0)])
+                .collect();
+            assert!(Ring::detect(&w, &dirs).is_none());
+            // an explicit zero weight on the middle dof does not anchor it either
+            let dirs: Vec<Vec<(usize, f64)>> = (0..n / 2 - 1)
+                .map(|i| vec![(2 * i, -1.0), (2 * i + 1, 0.0), (2 * i + 2, 1.0)])
+                .collect();
+            assert!(Ring::detect(&w, &dirs).is_none());
         }
     }
 }
