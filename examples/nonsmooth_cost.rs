@@ -14,7 +14,11 @@
 //! also runs with the front walk of the one-step solver off
 //! ([`MoreauJeanSettings::front_walk`]`(false)`: the plain primal–dual
 //! active set), the baseline of the same run. Cost is the CPU time of the
-//! thread (`/proc/self/schedstat`), wall time beside it.
+//! thread (`/proc/self/schedstat`), wall time beside it; each banded case is
+//! repeated until it has done `REPEAT_WORK` blade-steps and the fastest
+//! repetition is kept (a 30-blade run lasts ~20 ms, below the scheduling
+//! noise of a shared machine), the median beside it. The last lines give
+//! the per-blade ratios against `N = 30`, all from the same run.
 //!
 //! ```text
 //! cargo run --release --example nonsmooth_cost [-- --quick]
@@ -54,6 +58,10 @@ fn ring(
     MechanicalSystem::new(Matrices::from_triplets(n, &m, &c, &k)?, contacts, wave)
 }
 
+/// Blade-steps of work per case: a case of `N` blades and `S` steps is
+/// repeated `REPEAT_WORK / (N S)` times (at least once), the fastest kept.
+const REPEAT_WORK: usize = 12_000_000;
+
 fn run() -> support::Result<()> {
     let Some(cli) = support::Cli::from_env(
         "nonsmooth_cost",
@@ -88,6 +96,8 @@ fn run() -> support::Result<()> {
     };
     let h = 5e-3;
     let mut rows = Vec::new();
+    // CPU µs per step and blade of the banded front-walk cases, for the ratios
+    let mut per_blade: Vec<((usize, usize), f64)> = Vec::new();
     for &(n, nd, form, steps, walk) in cases {
         eprintln!("N = {n}, {nd} ND, {form:?}, {steps} steps, front walk {walk} ...");
         let sys = ring(n, nd)?;
@@ -103,17 +113,37 @@ fn run() -> support::Result<()> {
             .front_walk(walk);
         let mut mj = MoreauJean::new(&sys, settings)?;
         let setup = clock.elapsed().as_secs_f64();
-        let clock = Instant::now();
-        let cpu0 = cpu_s();
-        let run = mj.run(&vec![0.0; n], &vec![0.0; n], (0.0, steps as f64 * h))?;
-        let wall = clock.elapsed().as_secs_f64();
-        let cpu = cpu_s() - cpu0;
+        // the same run repeated (deterministic: identical work each time),
+        // the fastest repetition kept: a run of 2000 steps of 30 blades lasts
+        // ~20 ms, shorter than the scheduling noise of a shared machine
+        let reps = if cli.quick || form == DelassusForm::Dense {
+            1
+        } else {
+            (REPEAT_WORK / (n * steps)).max(1)
+        };
+        let mut cpus = Vec::with_capacity(reps);
+        let mut walls = Vec::with_capacity(reps);
+        let mut last = None;
+        for _ in 0..reps {
+            let clock = Instant::now();
+            let cpu0 = cpu_s();
+            let run = mj.run(&vec![0.0; n], &vec![0.0; n], (0.0, steps as f64 * h))?;
+            walls.push(clock.elapsed().as_secs_f64());
+            cpus.push(cpu_s() - cpu0);
+            last = Some(run);
+        }
+        let run = last.ok_or("no repetition ran")?;
+        cpus.sort_by(f64::total_cmp);
+        walls.sort_by(f64::total_cmp);
+        let (cpu, wall) = (cpus[0], walls[0]);
+        let cpu_median = cpus[reps / 2];
         let st = run.stats();
         let per_step = wall / st.steps as f64;
         let stuck = (0..n).map(|j| run.stick_time(j)).sum::<f64>() / (n as f64 * steps as f64 * h);
+        let cpu_blade = 1e6 * cpu / st.steps as f64 / n as f64;
         println!(
-            "N = {n:>4} {nd:>3} ND {form:<6?} walk {walk:<5}: {:.3} µs CPU per step and blade, set-up {setup:.3} s, {:.1} µs per step ({:.2} iterations, {:.2} Newton steps per step, at most {} iterations, {} fallback steps, {} sweeps, stick fraction {stuck:.2}), {:.3} µs per step and blade, {:.3} µs per Newton step and blade",
-            1e6 * cpu / st.steps as f64 / n as f64,
+            "N = {n:>4} {nd:>3} ND {form:<6?} walk {walk:<5}: {cpu_blade:.3} µs CPU per step and blade (fastest of {reps}, median {:.3}), set-up {setup:.3} s, {:.1} µs per step ({:.2} iterations, {:.2} Newton steps per step, at most {} iterations, {} fallback steps, {} sweeps, stick fraction {stuck:.2}), {:.3} µs per step and blade, {:.3} µs per Newton step and blade",
+            1e6 * cpu_median / st.steps as f64 / n as f64,
             1e6 * per_step,
             st.iterations as f64 / st.steps as f64,
             st.newton as f64 / st.steps as f64,
@@ -123,6 +153,9 @@ fn run() -> support::Result<()> {
             1e6 * per_step / n as f64,
             1e6 * wall / st.newton as f64 / n as f64
         );
+        if form == DelassusForm::Banded && walk {
+            per_blade.push(((n, nd), cpu_blade));
+        }
         rows.push(serde_json::json!({
             "n": n,
             "nd": nd,
@@ -130,7 +163,9 @@ fn run() -> support::Result<()> {
             "max_iterations": st.max_iterations,
             "form": format!("{form:?}"),
             "front_walk": walk,
-            "cpu_us_per_step_and_blade": 1e6 * cpu / st.steps as f64 / n as f64,
+            "cpu_us_per_step_and_blade": cpu_blade,
+            "cpu_us_per_step_and_blade_median": 1e6 * cpu_median / st.steps as f64 / n as f64,
+            "repetitions": reps,
             "us_per_step": 1e6 * per_step,
             "us_per_step_and_blade": 1e6 * per_step / n as f64,
             "us_per_newton_and_blade": 1e6 * wall / st.newton as f64 / n as f64,
@@ -138,7 +173,24 @@ fn run() -> support::Result<()> {
             "setup_s": setup,
         }));
     }
-    println!("{}", serde_json::json!({ "h": h, "sizes": rows }));
+    let find = |key: (usize, usize)| per_blade.iter().find(|r| r.0 == key).map(|r| r.1);
+    let base = find((30, 1));
+    let mut ratios = serde_json::Map::new();
+    for key in [(300, 1), (3000, 1), (300, 10), (3000, 100)] {
+        if let (Some(b), Some(x)) = (base, find(key)) {
+            println!(
+                "per blade, N = {} {} ND against N = 30 1 ND (banded, front walk, fastest repetitions): {:.2}×",
+                key.0,
+                key.1,
+                x / b
+            );
+            ratios.insert(format!("{}_{}nd_vs_30", key.0, key.1), (x / b).into());
+        }
+    }
+    println!(
+        "{}",
+        serde_json::json!({ "h": h, "sizes": rows, "ratios_per_blade": ratios })
+    );
     Ok(())
 }
 

@@ -601,7 +601,6 @@ pub(crate) struct StepWork {
     tmp: DVector<f64>,
     v_new: DVector<f64>,
     rhs: Vec<f64>,
-    yv: Vec<f64>,
     f0: Vec<f64>,
     f1: Vec<f64>,
     u_free: Vec<f64>,
@@ -617,7 +616,6 @@ impl StepWork {
             tmp: DVector::zeros(n),
             v_new: DVector::zeros(n),
             rhs: vec![0.0; n],
-            yv: vec![0.0; n],
             f0: vec![0.0; n],
             f1: vec![0.0; n],
             u_free: vec![0.0; m],
@@ -750,9 +748,9 @@ impl<L: SetValuedLaw, E: Excitation> MoreauJean<'_, L, E> {
         match &self.form {
             Form::Dense { winv_ht, .. } => w.v_new.gemv(-1.0, winv_ht, &st.p, 1.0),
             Form::Banded(ring) => {
-                ring.winv_ht(st.p.as_slice(), &mut w.yv);
-                for i in 0..n {
-                    w.v_new[i] -= w.yv[i];
+                // W⁻¹Hᵀp of the solution: the solver's last evaluation
+                for (v, y) in w.v_new.iter_mut().zip(ring.last_winv_ht()) {
+                    *v -= y;
                 }
             }
         }

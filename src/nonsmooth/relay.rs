@@ -123,8 +123,16 @@ pub struct OneStepReport {
 pub(crate) trait Delassus {
     /// `G_ii`.
     fn diag(&self, i: usize) -> f64;
-    /// `u = u_free − G p`.
+    /// `u = u_free − G p`. The solver's last call (or
+    /// [`Self::shift_velocities`]) is at its final `p`.
     fn velocities(&mut self, u_free: &[f64], p: &[f64], u: &mut [f64]);
+    /// [`Self::velocities`] at `p`, which differs from the `p` of the last
+    /// evaluation by `t δP`, `δP` the last [`Self::solve_rows`] solution: a
+    /// banded operator updates `u` from that solve (`G δP = H y`, MJ-9)
+    /// without a solve of its own.
+    fn shift_velocities(&mut self, _t: f64, u_free: &[f64], p: &[f64], u: &mut [f64]) {
+        self.velocities(u_free, p, u);
+    }
     /// Solves `(diag(α) G + diag(β)) x = rhs` in place; `false` if singular.
     fn solve_rows(&mut self, alpha: &[f64], beta: &[f64], rhs: &mut [f64]) -> bool;
     /// `Σ_{k≠i} G_ik p_k`.
@@ -342,10 +350,16 @@ impl RelaySolver {
         let mut prev_worst = f64::INFINITY; // residual before the last step, same modes
         let mut halvings = 0usize;
         let mut evals = 0usize;
+        // p moved by `t δP` since the last evaluation (δP the last Newton step)
+        let mut moved: Option<f64> = None;
+        let mut frac = 1.0; // the share of δP in `self.step` after halvings
         while evals < max_evals {
             evals += 1;
             rep.iterations += 1;
-            g.velocities(u_free, p, &mut self.u);
+            match moved.take() {
+                Some(t) => g.shift_velocities(t, u_free, p, &mut self.u),
+                None => g.velocities(u_free, p, &mut self.u),
+            }
             let mut worst = self.fixed_mode_residual(g, b, laws, p, mode);
             if !worst.is_finite() {
                 break;
@@ -360,6 +374,8 @@ impl RelaySolver {
                     self.step[i] *= 0.5;
                     p[i] -= self.step[i];
                 }
+                frac *= 0.5;
+                moved = Some(-frac);
                 continue;
             }
             // mode update from this iterate: every violated contact at once
@@ -427,6 +443,8 @@ impl RelaySolver {
             for i in 0..m {
                 p[i] += self.step[i];
             }
+            moved = Some(1.0);
+            frac = 1.0;
             since_change += 1;
             prev_worst = worst;
             halvings = 0;
@@ -454,7 +472,11 @@ impl RelaySolver {
                 }
             }
         }
-        g.velocities(u_free, p, &mut self.u);
+        if !settled {
+            // settled: `self.u` is already `u_free − G p` of the final `p`
+            // (evaluated at the top of the last iteration, `p` unchanged since)
+            g.velocities(u_free, p, &mut self.u);
+        }
         // a slipping contact that ends the step at rest sticks (its impulse
         // lies in the static box): the end of a slip phase, or a redundant
         // contact of a locked ring carrying the kinetic value

@@ -71,6 +71,11 @@ pub(crate) struct Ring {
     w_corner: f64,
     /// `n`-vector workspace.
     y: Vec<f64>,
+    /// `W⁻¹Hᵀp` of the `p` of the last [`Delassus::velocities`] or
+    /// [`Delassus::shift_velocities`] call.
+    yp: Vec<f64>,
+    /// `y = W⁻¹HᵀδP` of the last [`Delassus::solve_rows`] (MJ-9).
+    y_step: Vec<f64>,
     /// Workspace of (MJ-9).
     z: Vec<f64>,
 }
@@ -206,6 +211,8 @@ impl Ring {
             w_off,
             w_corner,
             y: vec![0.0; n],
+            yp: vec![0.0; n],
+            y_step: vec![0.0; n],
             z: vec![0.0; bs * n],
         })
     }
@@ -399,6 +406,14 @@ impl Ring {
         self.w_lu.solve_in_place(out);
     }
 
+    /// `W⁻¹Hᵀp` of the `p` of the last [`Delassus::velocities`] (or
+    /// [`Delassus::shift_velocities`]) call: after
+    /// a one-step solve, of its solution (the solver's last evaluation is at
+    /// its final `p`), so the step's velocity update needs no further solve.
+    pub(crate) fn last_winv_ht(&self) -> &[f64] {
+        &self.yp
+    }
+
     /// Dofs.
     pub(crate) fn dofs(&self) -> usize {
         self.n
@@ -411,12 +426,12 @@ impl Delassus for Ring {
     }
 
     fn velocities(&mut self, u_free: &[f64], p: &[f64], u: &mut [f64]) {
-        let mut y = std::mem::take(&mut self.y);
+        let mut y = std::mem::take(&mut self.yp);
         self.winv_ht(p, &mut y);
         for ((o, row), &uf) in u.iter_mut().zip(&self.rows).zip(u_free) {
             *o = uf - row.iter().map(|&(i, wt)| wt * y[i]).sum::<f64>();
         }
-        self.y = y;
+        self.yp = y;
     }
 
     fn solve_rows(&mut self, alpha: &[f64], beta: &[f64], rhs: &mut [f64]) -> bool {
@@ -445,7 +460,21 @@ impl Delassus for Ring {
         for (j, &s) in self.slot.iter().enumerate() {
             rhs[j] = self.z[s];
         }
+        for (y, z) in self.y_step.iter_mut().zip(self.z.iter().step_by(self.bs)) {
+            *y = *z;
+        }
         rhs.iter().all(|v| v.is_finite())
+    }
+
+    fn shift_velocities(&mut self, t: f64, u_free: &[f64], _p: &[f64], u: &mut [f64]) {
+        // W⁻¹Hᵀ(p + t δP) = W⁻¹Hᵀp + t y
+        for (a, &b) in self.yp.iter_mut().zip(&self.y_step) {
+            *a += t * b;
+        }
+        let y = &self.yp;
+        for ((o, row), &uf) in u.iter_mut().zip(&self.rows).zip(u_free) {
+            *o = uf - row.iter().map(|&(i, wt)| wt * y[i]).sum::<f64>();
+        }
     }
 
     fn offdiag_dot(&mut self, i: usize, p: &[f64]) -> f64 {
