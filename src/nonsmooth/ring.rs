@@ -598,7 +598,8 @@ mod tests {
             ]
         };
         // (label, n, corner of W, contacts)
-        let mut cases: Vec<(&str, usize, f64, Vec<Vec<(usize, f64)>>)> = Vec::new();
+        type Case = (&'static str, usize, f64, Vec<Vec<(usize, f64)>>);
+        let mut cases: Vec<Case> = Vec::new();
         for (n, corner) in [(9usize, -0.3), (9, 0.0), (4, -0.25), (5, 0.0), (3, -0.2)] {
             cases.push(("one apart", n, corner, (0..n).map(|j| two(n, j)).collect()));
             cases.push((
