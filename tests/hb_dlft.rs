@@ -491,19 +491,26 @@ fn stribeck_hb(h: usize, n_t: usize, eps: f64) -> Hb {
     .unwrap()
 }
 
-/// Newton on the Stribeck DLFT residual from `x0`: the residual jumps by
-/// `N (f_s − g(u̇_j))` (times the Galerkin weight `2/N_t`) where a sample
-/// changes from stick to slip, so Newton ends at a floor of that size; the
-/// last iterate and its residual `‖R‖_∞`.
-fn solve_floor(hb: &mut Hb, x0: &[f64], w: f64) -> (Vec<f64>, f64) {
+/// Newton on the Stribeck DLFT residual from `x0`, required to converge to
+/// `‖R‖_∞ ≤ 10⁻¹⁰`: `solve` freezes the stick/slip set once it repeats and
+/// reports a solution only if the free march at `X` takes that set. The
+/// solution, its residual recomputed here by the public (free) `residual`,
+/// and the iterations.
+fn solve_stribeck(hb: &mut Hb, x0: &[f64], w: f64) -> (Vec<f64>, f64, usize) {
     let settings = NewtonSettings::default()
-        .tolerance(1e-13)
+        .tolerance(1e-10)
         .unwrap()
         .max_iterations(100);
-    match hb.solve(x0, w, &settings) {
-        Ok(s) => (s.x, s.residual),
-        Err(f) => (f.x, f.residual),
-    }
+    let sol = match hb.solve(x0, w, &settings) {
+        Ok(s) => s,
+        Err(f) => panic!("{f}: history {:?}", f.history),
+    };
+    assert!(sol.residual <= 1e-10, "{}", sol.residual);
+    let mut r = vec![0.0; hb.unknowns()];
+    hb.residual(&sol.x, w, &mut r).unwrap();
+    let free = r.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+    println!("  free residual {free:.1e} (solution {:.1e})", sol.residual);
+    (sol.x, sol.residual, sol.iterations)
 }
 
 /// `x` of a lower harmonic set padded with zeros for `hb`'s layout.
@@ -525,9 +532,8 @@ fn dlft_stribeck_jacobian_matches_finite_differences() {
     let mut hb = stribeck_hb(5, 128, 1.0);
     let w = 1.1;
     let x0 = hb.linear_guess(w).unwrap();
-    let (x, res) = solve_floor(&mut hb, &x0, w);
-    println!("H = 5, N_t = 128: residual floor {res:.1e}");
-    assert!(res < 1e-4, "{res:e}");
+    let (x, res, its) = solve_stribeck(&mut hb, &x0, w);
+    println!("H = 5, N_t = 128: residual {res:.1e} after {its} iterations");
     let x: Vec<f64> = x
         .iter()
         .enumerate()
@@ -576,7 +582,8 @@ fn dlft_stribeck_converges_to_event_driven_integration() {
     // contact of `stribeck_system` (sticks and slips every half period): the
     // steady state of the event-driven MechanicalSystem (Dopri5, 400 periods;
     // stick while |holding force| ≤ N f_s, slip at N g(v) sgn v) against DLFT
-    // with the Stribeck march as H grows, for two penalties a decade apart.
+    // with the Stribeck march as H grows, for two penalties a decade apart:
+    // each HB solve must converge (no last iterate of a failed Newton).
     use stickslip::integrate::{solve as integrate, Dopri5, Output, SolveOptions, Tolerances};
     let w = 1.1;
     let sys = stribeck_system(Harmonic::uniform(0.1, w).unwrap());
@@ -622,9 +629,8 @@ fn dlft_stribeck_converges_to_event_driven_integration() {
                 Some((lower, x)) => pad(&hb, lower, x),
                 None => hb.linear_guess(w).unwrap(),
             };
-            let (x, res) = solve_floor(&mut hb, &x0, w);
-            println!("H = {h}, ε = {eps}: residual floor {res:.1e}");
-            assert!(res < 1e-4, "H = {h}, ε = {eps}: {res:e}");
+            let (x, res, its) = solve_stribeck(&mut hb, &x0, w);
+            println!("H = {h}, ε = {eps}: residual {res:.1e} after {its} iterations");
             q.push((hb.harmonic(&x, 0, 1), hb.harmonic(&x, 0, 3)));
             previous[k] = Some((hb, x));
         }
@@ -644,9 +650,14 @@ fn dlft_stribeck_converges_to_event_driven_integration() {
         );
         rows.push((e1[0].max(e1[1]), e3[0].max(e3[1]), spread));
     }
-    // measured: Q1 errors 9.4e-2, 5.0e-2, 2.7e-2 (H = 7, 15, 31; first order
-    // in 1/H, as with Coulomb), Q3 errors 2.0e-3, 1.1e-3, 5.7e-4; ε spreads
-    // 1.7e-2, 2.4e-3, 2.9e-3 (the last at the Newton floor 8.1e-5 of ε = 1)
+    // measured (every solve converged, ‖R‖_∞ ≤ 1e-10 on its active set):
+    // Q1 errors 9.4e-2, 5.0e-2, 2.8e-2 (H = 7, 15, 31; first order in 1/H,
+    // as with Coulomb), Q3 errors 2.0e-3, 1.1e-3, 6.0e-4; ε spreads 1.7e-2,
+    // 1.5e-3, 1.6e-3 (not falling from H = 15 to 31, unlike Coulomb: the slip
+    // hysteresis at onset samples leaves that much freedom; 17x below the
+    // truncation error). The free residual at the solution (the march
+    // without the hysteresis) is the solution's at H = 7 and for ε = 10 at
+    // H = 15; 5.3e-5 (H = 15, ε = 1), 8.9e-4 and 2.9e-6 (H = 31, ε = 1, 10).
     for k in 0..2 {
         // the truncation error falls as H grows
         assert!(rows[k].0 > 1.5 * rows[k + 1].0, "{rows:?}");
@@ -688,6 +699,185 @@ fn dlft_stribeck_converges_to_event_driven_integration() {
         );
         if limit == 0.05 {
             assert!(d1 > 5.0 * rows[2].0, "{d1:e}, {d3:e} against {rows:?}");
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------
+// DLFT in the forcing and the normal-load factor
+// ---------------------------------------------------------------------------
+
+/// `∂R/∂p` of `hb` as a continuation problem in `parameter` at `(x, p)`
+/// against central differences of its residual in `p` (step 1e-6); `∂R/∂X`
+/// against `hb.jacobian` at the same point.
+fn check_parameter_derivative<L: FrictionLaw>(
+    hb: &mut HarmonicBalance<L, Zero>,
+    parameter: stickslip::hb::Parameter,
+    x: &[f64],
+    p: f64,
+    tol: f64,
+) {
+    use stickslip::continuation::ContinuationProblem;
+    let nu = hb.unknowns();
+    let (mut fx, mut fp) = (DMatrix::zeros(nu, nu), vec![0.0; nu]);
+    let (mut rp, mut rm) = (vec![0.0; nu], vec![0.0; nu]);
+    let step = 1e-6;
+    {
+        let mut prob = hb.in_parameter(parameter);
+        prob.jacobian(x, p, &mut fx, &mut fp).unwrap();
+        prob.residual(x, p + step, &mut rp).unwrap();
+        prob.residual(x, p - step, &mut rm).unwrap();
+    }
+    let scale = fp.iter().fold(1e-3_f64, |m, v| m.max(v.abs()));
+    let mut worst = 0.0_f64;
+    for i in 0..nu {
+        let fd = (rp[i] - rm[i]) / (2.0 * step);
+        worst = worst.max((fd - fp[i]).abs());
+        assert!(
+            (fd - fp[i]).abs() <= tol * scale,
+            "{parameter:?}, p = {p}: row {i}: central difference {fd}, analytic {}",
+            fp[i]
+        );
+    }
+    println!("{parameter:?}, p = {p}: |∂R/∂p| {scale:.3e}, worst difference {worst:.1e}");
+    assert!(
+        scale > 1e-2,
+        "{parameter:?}: the derivative is trivially small"
+    );
+}
+
+/// Two contacts on dof 0 of `ẍ + 0.02 ẋ + x + λ_J + λ_D = 0.1 sin Ωt`: a
+/// Jenkins contact (stiffness 0.5, limit 0.02) and a set-valued contact
+/// (limit `limit`, DLFT; Stribeck drop if `stribeck`): the Jenkins force is
+/// in the rest of the residual the DLFT prediction is taken from, so its
+/// load derivative moves the prediction.
+fn two_contacts(stribeck: bool, h: usize, n_t: usize) -> Hb {
+    let curve = if stribeck {
+        Stribeck::new(1.0, 0.6, 0.1, 2.0).unwrap()
+    } else {
+        Stribeck::coulomb(1.0).unwrap()
+    };
+    let jenkins = Contact::grounded(
+        0,
+        0.02,
+        CoulombStribeck::new(Stribeck::coulomb(1.0).unwrap()),
+    )
+    .unwrap()
+    .with_tangential_stiffness(0.5)
+    .unwrap();
+    let dlft = Contact::grounded(0, 0.03, CoulombStribeck::new(curve)).unwrap();
+    let sys = MechanicalSystem::new(
+        Matrices::diagonal(&[1.0], &[0.02], &[1.0]).unwrap(),
+        vec![jenkins, dlft],
+        Zero,
+    )
+    .unwrap();
+    let forcing = HarmonicForcing::new().sine(1, vec![0.1]).unwrap();
+    HarmonicBalance::new(sys, forcing, Harmonics::up_to(h).unwrap(), n_t)
+        .unwrap()
+        .with_dlft_penalty(1.0)
+        .unwrap()
+}
+
+#[test]
+fn dlft_forcing_and_load_derivatives_match_central_differences() {
+    // R(X, q) with q the forcing factor (R_o ∋ −q F_ex moves the prediction)
+    // or the normal-load factor (slip forces ∝ q, stick samples carry their
+    // anchor's, the Jenkins force in R_o ∝ q in slip): the analytic ∂R/∂q
+    // against central differences, off the solution (piecewise smooth), for
+    // the Coulomb and the Stribeck DLFT and a point where the contact sticks
+    // and slips
+    use stickslip::hb::Parameter;
+    let w = 1.1;
+    let mut cases: Vec<(&str, Hb)> = vec![
+        ("Coulomb", oscillator(0.05, 0.02, 0.1, None, 5, 128)),
+        ("Stribeck", stribeck_hb(5, 128, 1.0)),
+        ("Jenkins + Coulomb", two_contacts(false, 5, 128)),
+        ("Jenkins + Stribeck", two_contacts(true, 5, 128)),
+    ];
+    for (name, hb) in cases.iter_mut() {
+        let x0 = hb.linear_guess(w).unwrap();
+        let x = match hb.solve(&x0, w, &NewtonSettings::default().max_iterations(100)) {
+            Ok(s) => s.x,
+            Err(f) => panic!("{name}: {f}"),
+        };
+        let x: Vec<f64> = x
+            .iter()
+            .enumerate()
+            .map(|(i, v)| v + 1e-4 * (i as f64).sin())
+            .collect();
+        println!("{name}:");
+        for p in [1.0, 1.3] {
+            check_parameter_derivative(hb, Parameter::ForcingScale { omega: w }, &x, p, 1e-6);
+            check_parameter_derivative(hb, Parameter::NormalLoadScale { omega: w }, &x, p, 1e-6);
+        }
+    }
+}
+
+#[test]
+fn dlft_load_and_forcing_continuation_matches_standalone_solves() {
+    // the branch in the forcing factor s (forcing 0.1 s) and in the load
+    // factor s (limit 0.05 s) of the Coulomb DLFT oscillator at Ω = 1.1,
+    // from s = 1 up to 2.5 and down to 0.7 (the load: 0.5 to 1.4): every point against a standalone
+    // solve of the system with that forcing or limit, from the s = 1 solution.
+    // (Below s = 0.5 in the forcing the held mass sees a holding force
+    // 0.1 s < 0.05 and sticks for good, X = 0: the corrector measured stops
+    // at that corner, s = 0.49994; and the standalone line-searched Newton
+    // measured fails at s = 0.565, so the range ends at 0.7.)
+    use stickslip::continuation::{ContinuationSettings, Direction, StopReason};
+    use stickslip::hb::Parameter;
+    let w = 1.1;
+    let settings = NewtonSettings::default()
+        .tolerance(1e-12)
+        .unwrap()
+        .max_iterations(100);
+    for load in [false, true] {
+        let mut hb = oscillator(0.05, 0.02, 0.1, None, 5, 128);
+        let x0 = solve(&mut hb, w);
+        let parameter = if load {
+            Parameter::NormalLoadScale { omega: w }
+        } else {
+            Parameter::ForcingScale { omega: w }
+        };
+        for direction in [Direction::Increasing, Direction::Decreasing] {
+            // the load factor: the contact sticks for good from s = 2 (limit
+            // 0.1), the standalone Newton measured fails at s = 1.735
+            let range = if load { (0.5, 1.4) } else { (0.7, 2.5) };
+            let cs = ContinuationSettings::new(range, 0.02)
+                .unwrap()
+                .max_points(2000)
+                .direction(direction);
+            let branch = hb.continue_in(parameter, &x0, 1.0, &cs).unwrap();
+            let last = branch.points.last().map_or(f64::NAN, |p| p.p);
+            assert_eq!(
+                branch.stop,
+                StopReason::ParameterBound,
+                "{parameter:?} {direction:?}: stopped at s = {last}"
+            );
+            let mut worst = 0.0_f64;
+            for pt in branch.points.iter().step_by(2) {
+                let (limit, f) = if load {
+                    (0.05 * pt.p, 0.1)
+                } else {
+                    (0.05, 0.1 * pt.p)
+                };
+                let mut alone = oscillator(limit, 0.02, f, None, 5, 128);
+                let sol = alone
+                    .solve(&x0, w, &settings)
+                    .unwrap_or_else(|e| panic!("{parameter:?}, s = {}: {e}", pt.p));
+                let d = max_diff(&pt.x, &sol.x);
+                worst = worst.max(d / sol.x.iter().fold(0.0_f64, |m, v| m.max(v.abs())));
+            }
+            let (lo, hi) = branch
+                .points
+                .iter()
+                .fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p.p), b.max(p.p)));
+            println!(
+                "{parameter:?} {direction:?}: {} points over s ∈ [{lo:.3}, {hi:.3}], \
+                 worst relative difference to standalone solves {worst:.1e}",
+                branch.points.len()
+            );
+            assert!(worst < 1e-8, "{parameter:?}: {worst:e}");
         }
     }
 }

@@ -77,6 +77,16 @@ pub(crate) struct Aft {
     /// [`Aft::enable_dlft_kinetic`] was called.
     vel: Vec<f64>,
     kin_b: Vec<f64>,
+    /// DLFT contacts with a Stribeck drop: the active set of the last march,
+    /// per sample `0` (stick) or the slip direction `±1`.
+    pub(crate) set: Vec<i8>,
+    /// After a frozen [`Self::dlft_kinetic`] march: the largest amount (force)
+    /// by which a sample's frozen decision breaks the free march's tests,
+    /// a slip held down to the kinetic force (`≤ 0`: the set is consistent).
+    pub(crate) set_violation: f64,
+    /// After a frozen march: the frozen set with every sample whose decision
+    /// breaks the free tests (beyond round-off) given the free decision.
+    pub(crate) set_next: Vec<i8>,
 }
 
 impl std::fmt::Debug for Aft {
@@ -204,6 +214,9 @@ impl Aft {
             rate: Vec::new(),
             vel: Vec::new(),
             kin_b: Vec::new(),
+            set: Vec::new(),
+            set_violation: 0.0,
+            set_next: Vec::new(),
         }
     }
 
@@ -211,6 +224,8 @@ impl Aft {
     pub(crate) fn enable_dlft_kinetic(&mut self) {
         self.vel = vec![0.0; self.n_t];
         self.kin_b = vec![0.0; self.n_t];
+        self.set = vec![0; self.n_t];
+        self.set_next = vec![0; self.n_t];
     }
 
     /// Keeps the velocity series `u̇_j` of the last [`Self::synthesize`] as
@@ -239,14 +254,83 @@ impl Aft {
     /// derivative in `Ũ`); `b = 0`; `kin_b = ∂λ_k/∂v` at slip samples and `g`,
     /// the `Ω` derivative at fixed coefficients through `v_j = Ω dU/dτ`
     /// (`kin_b_j v_j/Ω` at a slip sample, the anchor's at a stick sample after it).
+    ///
+    /// With `frozen` (an active set of [`Self::set`]'s form) the decisions
+    /// are not taken but read from it: one sweep from its first slip sample
+    /// (all stick: the virgin stick `s = 0`). For the set the free march
+    /// takes, the frozen march gives the same numbers; for a fixed set the
+    /// force is a smooth function of `Ũ` and `u̇` (no stick/slip switch).
     pub(crate) fn dlft_kinetic<K: Fn(f64, f64) -> (f64, f64)>(
         &mut self,
         eps: f64,
         f_s: f64,
         omega: f64,
+        frozen: Option<&[i8]>,
         kinetic: K,
     ) -> Result<()> {
         let n = self.n_t;
+        if let Some(set) = frozen {
+            let first = set.iter().position(|&c| c != 0);
+            let (mut s, mut anchor) = (0.0, usize::MAX);
+            let mut violation = 0.0_f64;
+            for k in 0..n {
+                let j = first.map_or(k, |j0| (j0 + k) % n);
+                let slip = f64::from(set[j]);
+                // the free march's decision on this sample from the frozen
+                // state (see below), and by how much the frozen decision
+                // breaks it with one hysteresis: a slip, new or going on, holds
+                // while `σ λ_pre,j ≥ min(N g(u̇_j), f_s)` (a new slip of the
+                // free march needs `f_s`)
+                let trial = eps * (self.u[j] - s);
+                let prev = f64::from(set[(j + n - 1) % n]);
+                let level = |d: f64| (d * kinetic(self.vel[j], d).0).min(f_s);
+                let free = if prev != 0.0 && prev * trial >= prev * kinetic(self.vel[j], prev).0 {
+                    prev
+                } else if trial.abs() > f_s {
+                    trial.signum()
+                } else {
+                    0.0
+                };
+                let broken = if slip != 0.0 {
+                    level(slip) - slip * trial
+                } else if prev != 0.0 {
+                    (trial.abs() - f_s).max(prev * trial - level(prev))
+                } else {
+                    trial.abs() - f_s
+                };
+                violation = violation.max(broken);
+                // ±1 or 0
+                self.set_next[j] = if broken > 1e-12 * f_s {
+                    free as i8
+                } else {
+                    set[j]
+                };
+                if slip != 0.0 {
+                    let (lam, slope) = kinetic(self.vel[j], slip);
+                    if !(lam.is_finite() && slope.is_finite()) {
+                        return Err(Error::InvalidParameter {
+                            name: "kinetic friction force",
+                            value: if lam.is_finite() { slope } else { lam },
+                            reason: "the friction law returned a non-finite slip force or slope",
+                        });
+                    }
+                    self.f[j] = lam;
+                    self.kin_b[j] = slope;
+                    s = self.u[j] - lam / eps;
+                    anchor = j;
+                    self.stick[j] = false;
+                } else {
+                    self.f[j] = eps * (self.u[j] - s);
+                    self.kin_b[j] = 0.0;
+                    self.stick[j] = true;
+                }
+                self.set[j] = set[j];
+                self.anchor[j] = anchor;
+            }
+            self.set_violation = violation;
+            self.dlft_kinetic_sensitivities(eps, omega);
+            return Ok(());
+        }
         let scale = self.u.iter().fold(f_s / eps, |m, v| m.max(v.abs()));
         let (mut s, mut dir, mut anchor) = (0.0, 0.0, usize::MAX);
         for _ in 0..MAX_SWEEPS {
@@ -280,19 +364,12 @@ impl Aft {
                     self.stick[j] = true;
                 }
                 dir = slip;
+                // slip is 0 or ±1
+                self.set[j] = slip as i8;
                 self.anchor[j] = anchor;
             }
             if anchor == anchor_start && dir == dir_start && (s - s_start).abs() <= 1e-12 * scale {
-                for j in 0..n {
-                    let i = if self.stick[j] { self.anchor[j] } else { j };
-                    self.a[j] = if self.stick[j] { eps } else { 0.0 };
-                    self.b[j] = 0.0;
-                    self.g[j] = if i == usize::MAX {
-                        0.0
-                    } else {
-                        self.kin_b[i] * self.vel[i] / omega
-                    };
-                }
+                self.dlft_kinetic_sensitivities(eps, omega);
                 return Ok(());
             }
         }
@@ -301,6 +378,46 @@ impl Aft {
             iterations: MAX_SWEEPS,
             residual: (s / scale).abs(),
         })
+    }
+
+    /// `a`, `b`, `g` of a finished [`Self::dlft_kinetic`] march.
+    fn dlft_kinetic_sensitivities(&mut self, eps: f64, omega: f64) {
+        for j in 0..self.n_t {
+            let i = if self.stick[j] { self.anchor[j] } else { j };
+            self.a[j] = if self.stick[j] { eps } else { 0.0 };
+            self.b[j] = 0.0;
+            self.g[j] = if i == usize::MAX {
+                0.0
+            } else {
+                self.kin_b[i] * self.vel[i] / omega
+            };
+        }
+    }
+
+    /// Replaces the force series of a finished DLFT march (Coulomb, on
+    /// [`Self::jenkins`], or with a Stribeck drop) by its derivative in a
+    /// factor `scale` on every limit force at fixed `Ũ`: slip forces
+    /// (`±s N f_s` or `s N g(u̇)`) are `∝ scale`, a stick sample after the slip
+    /// at sample `i` carries `λ_i` (`λ_j = ε (Ũ_j − Ũ_i) + λ_i`), the virgin
+    /// stick none: `∂λ_j/∂scale = λ_i/scale`. `g` is zeroed.
+    pub(crate) fn dlft_load_sensitivity(&mut self, scale: f64) {
+        // stick samples first: their anchors are slip samples, not yet overwritten
+        for j in 0..self.n_t {
+            if self.stick[j] {
+                let i = self.anchor[j];
+                self.f[j] = if i == usize::MAX {
+                    0.0
+                } else {
+                    self.f[i] / scale
+                };
+            }
+            self.g[j] = 0.0;
+        }
+        for j in 0..self.n_t {
+            if !self.stick[j] {
+                self.f[j] /= scale;
+            }
+        }
     }
 
     /// `∂F_A/∂U_B` of [`Self::dlft_kinetic`] through the slip velocity

@@ -80,7 +80,12 @@
 //! stick while `|λ_pre,j| ≤ N f_s`, slip at the kinetic force `N g(u̇_j)` in
 //! the direction of `λ_pre` (at convergence the sign of the slip velocity),
 //! slip going on while `σ λ_pre,j ≥ N g(u̇_j)`; `u̇` is the velocity of the
-//! contact's own motion `wᵀX`, and the Jacobian carries `∂g/∂u̇`.
+//! contact's own motion `wᵀX`, and the Jacobian carries `∂g/∂u̇`. The
+//! force drops at a new slip, so the residual jumps there and
+//! [`HarmonicBalance::solve`] freezes the stick/slip set and accepts a set
+//! that is self-consistent with a slip hysteresis (documented there).
+//! Continuation in the forcing or the load factor ([`Parameter`]) includes
+//! the sensitivity of the DLFT prediction to that factor.
 //! DLFT contacts work under the cyclic reduction (evaluated on all sectors).
 //! Hill stability is not available with a dynamic law (its state adds
 //! exponents) or a DLFT contact (rigid stick gives an exact zero Floquet
@@ -145,6 +150,21 @@ fn is_coulomb<L: FrictionLaw + ?Sized>(law: &L) -> bool {
     [1e-9, 1e-3, 1.0, 1e3, 1e9]
         .iter()
         .all(|&v| (law.slip_coefficient(v, 1.0).0 - f_s).abs() <= 1e-12 * f_s)
+}
+
+/// Active sets of the DLFT contacts with a Stribeck drop that one
+/// [`HarmonicBalance::solve`] freezes in turn before it gives up.
+const MAX_SET_FREEZES: usize = 64;
+
+/// Which second parameter [`HarmonicBalance::dlft_element`] differentiates
+/// the DLFT force in (into `dlft_q`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Sensitivity {
+    /// The forcing factor: `∂R_o/∂s = −F_ex` moves the prediction.
+    Forcing,
+    /// The normal-load factor: the limit forces `∝ s` and the other
+    /// contacts' forces in the prediction.
+    Load,
 }
 
 /// Largest number of time samples of the AFT accepted.
@@ -614,6 +634,21 @@ pub struct HarmonicBalance<L, E> {
     dlft_penalty: f64,
     dlft_g: DMatrix<f64>,
     dlft_jg: DMatrix<f64>,
+    /// Per element, the active set of its last DLFT march with a Stribeck
+    /// drop (`0` stick, `±1` slip direction per sample; empty for the other
+    /// elements), and whether [`Self::solve`] has frozen those sets.
+    dlft_sets: Vec<Vec<i8>>,
+    dlft_frozen: bool,
+    /// Per element, the set violation of its last frozen march
+    /// (`Aft::set_violation`).
+    dlft_violation: Vec<f64>,
+    /// Per element, `Aft::set_next` of its last frozen march.
+    dlft_next: Vec<Vec<i8>>,
+    /// Sensitivity of the residual to a second parameter (forcing or load
+    /// factor) while a [`ParameterProblem`] evaluates its Jacobian with
+    /// DLFT contacts (full-ring rows; empty without DLFT).
+    dlft_q: Vec<f64>,
+    dlft_q_mode: Option<Sensitivity>,
     /// Bifurcation tests and the last Hill multipliers.
     hill: hill::HillState,
     /// The last factorised Jacobian of a chord solve ([`NewtonSettings::chord`]).
@@ -975,6 +1010,13 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
             1.0
         };
         let n_elements = elements.len();
+        let dlft_sets: Vec<Vec<i8>> = elements
+            .iter()
+            .map(|e| match e.source {
+                Source::Dlft { kinetic: true, .. } => vec![0; time_samples],
+                _ => Vec::new(),
+            })
+            .collect();
         let mut aft = Aft::new(layout.clone(), h_max, time_samples);
         if elements
             .iter()
@@ -1030,6 +1072,16 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
             } else {
                 DMatrix::zeros(0, 0)
             },
+            dlft_violation: vec![0.0; dlft_sets.len()],
+            dlft_next: dlft_sets.clone(),
+            dlft_sets,
+            dlft_frozen: false,
+            dlft_q: if has_dlft {
+                vec![0.0; n * m]
+            } else {
+                Vec::new()
+            },
+            dlft_q_mode: None,
             layout,
             hill: hill::HillState::default(),
             chord_lu: None,
@@ -1324,10 +1376,27 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
                     // stick below the static limit, slip at the kinetic force
                     let law = self.system.contact_elements()[*contact].law();
                     let normal = normal * self.load_scale;
-                    aft.dlft_kinetic(self.dlft_penalty, f_s * self.load_scale, omega, |v, d| {
-                        let (g, dg) = law.slip_coefficient(v, d);
-                        (normal * g, normal * dg)
-                    })?;
+                    let frozen = if self.dlft_frozen {
+                        Some(&self.dlft_sets[e][..])
+                    } else {
+                        None
+                    };
+                    aft.dlft_kinetic(
+                        self.dlft_penalty,
+                        f_s * self.load_scale,
+                        omega,
+                        frozen,
+                        |v, d| {
+                            let (g, dg) = law.slip_coefficient(v, d);
+                            (normal * g, normal * dg)
+                        },
+                    )?;
+                    if self.dlft_frozen {
+                        self.dlft_violation[e] = aft.set_violation;
+                        self.dlft_next[e].copy_from_slice(&aft.set_next);
+                    } else {
+                        self.dlft_sets[e].copy_from_slice(&aft.set);
+                    }
                 } else {
                     // the correction march is a Jenkins element of stiffness ε on Ũ
                     aft.jenkins(self.dlft_penalty, f_s * self.load_scale)?;
@@ -1394,7 +1463,14 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
                 if is_dlft != (pass == 1) {
                     continue;
                 }
-                if self.load_derivative && matches!(self.elements[e].source, Source::User(_)) {
+                if self.load_derivative
+                    && matches!(
+                        self.elements[e].source,
+                        Source::User(_) | Source::Dlft { .. }
+                    )
+                {
+                    // no load in a user force; a DLFT contact's load derivative
+                    // comes with its Jacobian (`dlft_q`)
                     continue;
                 }
                 if is_dlft {
@@ -1516,12 +1592,6 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
         if hill {
             return Err(hill::dlft_unsupported());
         }
-        if self.load_derivative {
-            return Err(Error::Unsupported {
-                what: "normal-load continuation with a DLFT (set-valued) contact",
-                reason: "the load sensitivity of the DLFT force is not implemented",
-            });
-        }
         let n = self.n;
         let m = self.layout.len();
         let eps = self.dlft_penalty;
@@ -1599,11 +1669,98 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
                     }
                 }
             }
+            if let Some(mode) = self.dlft_q_mode {
+                // a second parameter q: ∂Ũ_b/∂q = −c Σ_d w_d ∂R_o[b n + d]/∂q
+                // (in `dlft_q`, this contact's rows not yet holding its own
+                // force), ∂F/∂q = (∂F/∂Ũ) ∂Ũ/∂q plus, for the load factor,
+                // the limit forces' own derivative at fixed Ũ
+                for (b, gq) in self.coef.iter_mut().enumerate() {
+                    *gq = -dir
+                        .iter()
+                        .map(|&(d, w)| w * c * self.dlft_q[b * n + d])
+                        .sum::<f64>();
+                }
+                if mode == Sensitivity::Load {
+                    self.aft.dlft_load_sensitivity(self.load_scale);
+                    self.aft.project_force(&mut self.local_g, None);
+                } else {
+                    self.local_g.fill(0.0);
+                }
+                for a in 0..m {
+                    let dq = self.local_g[a]
+                        + (0..m)
+                            .map(|b| self.local_j[(a, b)] * self.coef[b])
+                            .sum::<f64>();
+                    for &(d, w) in dir {
+                        self.dlft_q[a * n + d] += w * dq;
+                    }
+                }
+            }
         }
         for a in 0..m {
             for &(d, w) in dir {
                 r[a * n + d] += w * self.local_f[a];
             }
+        }
+        Ok(())
+    }
+
+    /// `∂R/∂X` (into `fx`) and the derivative `∂R/∂q` in the forcing or the
+    /// load factor `q` (into `fq`) with DLFT contacts, whose prediction
+    /// `Λ̂ = −wᵀR_o/(wᵀw) + ε U` moves with `q` through the rest of the
+    /// residual `R_o`: `∂R_o/∂q = −F_ex` (forcing) or the other contacts'
+    /// load derivatives (load), and the DLFT force follows as
+    /// `(∂F/∂Ũ) ∂Ũ/∂q` plus, for the load, `∂F/∂q` at fixed `Ũ` (slip forces
+    /// `∝ q`, a stick sample carrying its anchor's).
+    fn dlft_parameter_jacobian(
+        &mut self,
+        x: &[f64],
+        omega: f64,
+        mode: Sensitivity,
+        fx: &mut DMatrix<f64>,
+        fq: &mut [f64],
+    ) -> Result<()> {
+        self.check(x, omega, fq.len(), "parameter derivative")?;
+        let mut q = std::mem::take(&mut self.dlft_q);
+        match mode {
+            Sensitivity::Forcing => {
+                for (v, f) in q.iter_mut().zip(&self.forcing) {
+                    *v = -f;
+                }
+            }
+            Sensitivity::Load => {
+                q.fill(0.0);
+                let full_x = match self.cyclic.take() {
+                    Some(mut cy) => {
+                        self.expand(&mut cy, x);
+                        let v = cy.full_x.clone();
+                        self.cyclic = Some(cy);
+                        v
+                    }
+                    None => x.to_vec(),
+                };
+                // the other contacts' ∂F/∂q (DLFT contacts are skipped here)
+                self.load_derivative = true;
+                let out = self.nonlinear(&full_x, omega, &mut q, None, None);
+                self.load_derivative = false;
+                if let Err(e) = out {
+                    self.dlft_q = q;
+                    return Err(e);
+                }
+            }
+        }
+        self.dlft_q = q;
+        self.dlft_q_mode = Some(mode);
+        let mut fo = vec![0.0; fq.len()];
+        let out = self.jacobian(x, omega, fx, &mut fo);
+        self.dlft_q_mode = None;
+        out?;
+        match self.cyclic.take() {
+            Some(cy) => {
+                self.restrict(&cy, &self.dlft_q, fq);
+                self.cyclic = Some(cy);
+            }
+            None => fq.copy_from_slice(&self.dlft_q),
         }
         Ok(())
     }
@@ -2180,6 +2337,27 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
     /// the residual decreases), or by modified (chord) Newton if
     /// [`NewtonSettings::chord`] is set.
     ///
+    /// With a DLFT contact with a Stribeck drop the residual jumps where a
+    /// time sample switches from stick to a new slip (the force drops from
+    /// the static limit `N f_s` to the kinetic `N g(u̇_j)`, and `u̇_j ≠ 0` at
+    /// finite `H`): the discrete problem need not have a root (measured: the
+    /// root with a sample stuck has it above `N f_s`, the root with it
+    /// slipping has it below). So the active set (stick, or the slip
+    /// direction, per sample and contact) is frozen as soon as it repeats
+    /// between two iterates or a step finds no decrease, and Newton goes on on
+    /// the smooth fixed-set residual. At its convergence the set is checked
+    /// against the free march's tests (`Aft::dlft_kinetic`) with one
+    /// hysteresis: a slip that starts at a sample may hold there down to the
+    /// kinetic force, `σ λ_pre,j ≥ min(N g(u̇_j), N f_s)` (the free march needs
+    /// `N f_s` to start it), which is the test a slip going on meets anyway.
+    /// The solution is reported if the free residual is within the tolerance
+    /// or no sample breaks those tests by more than the tolerance (force
+    /// units); its [`HbSolution::residual`] is that of the frozen set, and
+    /// [`Self::residual`] at `X` (the free march) then differs by the force
+    /// jump at the samples held in slip. Otherwise the broken decisions are
+    /// changed to the free march's and that set is frozen in turn (at most
+    /// 64 sets; a set met again ends the solve with [`Error::NoConvergence`]).
+    ///
     /// Errors ([`HbFailure`], with the last iterate `X`, its residual norm, the
     /// iterations and the residual history; `?` turns it into its
     /// [`HbFailure::error`]): [`Error::NoConvergence`] when the budget is used
@@ -2194,7 +2372,28 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
         omega: f64,
         settings: &NewtonSettings,
     ) -> std::result::Result<HbSolution, HbFailure> {
+        let out = self.solve_newton(x0, omega, settings);
+        self.dlft_frozen = false;
+        out
+    }
+
+    /// The Newton iteration of [`Self::solve`], with the active-set freeze
+    /// of DLFT contacts with a Stribeck drop (see there).
+    #[allow(clippy::result_large_err)]
+    fn solve_newton(
+        &mut self,
+        x0: &[f64],
+        omega: f64,
+        settings: &NewtonSettings,
+    ) -> std::result::Result<HbSolution, HbFailure> {
         let nu = self.unknowns();
+        // DLFT with a Stribeck drop: the active set of the last iterate, the
+        // frozen one and those already tried
+        let kinetic = self.dlft_sets.iter().any(|s| !s.is_empty());
+        let mut previous: Vec<Vec<i8>> = Vec::new();
+        let mut frozen: Vec<Vec<i8>> = Vec::new();
+        let mut tried: Vec<Vec<Vec<i8>>> = Vec::new();
+        self.dlft_frozen = false;
         let mut x = x0.to_vec();
         let mut r = vec![0.0; nu];
         let mut trial = vec![0.0; nu];
@@ -2224,9 +2423,66 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
         }
         let norm2 = |v: &[f64]| v.iter().map(|a| a * a).sum::<f64>().sqrt();
         let norm_inf = |v: &[f64]| v.iter().fold(0.0_f64, |m, a| m.max(a.abs()));
+        if kinetic {
+            previous.clone_from(&self.dlft_sets);
+        }
         for it in 0..=settings.max_iterations {
-            let res = norm_inf(&r);
+            let mut res = norm_inf(&r);
             history.push(res);
+            if res <= settings.tolerance && self.dlft_frozen {
+                // converged on a frozen active set: consistent if the free
+                // march takes it, or if it passes the free march's tests with
+                // the slip hysteresis (`Aft::dlft_kinetic`)
+                // the frozen march at X: its violation and corrected set
+                if let Err(e) = self.residual(&x, omega, &mut r_trial) {
+                    return Err(fail(e, x, it, history));
+                }
+                let violation = self
+                    .dlft_violation
+                    .iter()
+                    .fold(f64::NEG_INFINITY, |m, v| m.max(*v));
+                self.dlft_frozen = false;
+                let mut free = std::mem::take(&mut r_trial);
+                let out = self.residual(&x, omega, &mut free);
+                let free_res = norm_inf(&free);
+                r_trial = free;
+                if let Err(e) = out {
+                    return Err(fail(e, x, it, history));
+                }
+                if free_res > settings.tolerance && violation > settings.tolerance {
+                    // not consistent: freeze the set with the broken decisions
+                    // changed to the free march's, unless the sets cycle
+                    tried.push(std::mem::take(&mut frozen));
+                    if tried.contains(&self.dlft_next) || tried.len() > MAX_SET_FREEZES {
+                        let e = Error::NoConvergence {
+                            what: "harmonic-balance Newton (the stick/slip set of a DLFT contact \
+                                   with a Stribeck drop does not settle)",
+                            iterations: it,
+                            residual: free_res,
+                        };
+                        if let Some(last) = history.last_mut() {
+                            *last = free_res;
+                        }
+                        return Err(fail(e, x, it, history));
+                    }
+                    frozen.clone_from(&self.dlft_next);
+                    self.dlft_sets.clone_from(&self.dlft_next);
+                    self.dlft_frozen = true;
+                    if let Err(e) = self.residual(&x, omega, &mut r) {
+                        return Err(fail(e, x, it, history));
+                    }
+                    res = norm_inf(&r);
+                    if let Some(last) = history.last_mut() {
+                        *last = res;
+                    }
+                } else if free_res <= settings.tolerance {
+                    std::mem::swap(&mut r, &mut r_trial);
+                    res = free_res;
+                    if let Some(last) = history.last_mut() {
+                        *last = res;
+                    }
+                }
+            }
             if res <= settings.tolerance {
                 if settings.chord.is_some() {
                     self.chord_lu = lu;
@@ -2299,6 +2555,17 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
                 alpha *= 0.5;
             }
             if !accepted {
+                if kinetic && !self.dlft_frozen {
+                    // a stick/slip switch blocks the step: freeze the set of
+                    // X (the last free residual was at a trial point)
+                    if let Err(e) = self.residual(&x, omega, &mut r) {
+                        return Err(fail(e, x, it + 1, history));
+                    }
+                    frozen.clone_from(&self.dlft_sets);
+                    self.dlft_frozen = true;
+                    lu = None;
+                    continue;
+                }
                 let e = Error::NoConvergence {
                     what: "harmonic-balance Newton (line search found no decrease)",
                     iterations: it + 1,
@@ -2308,6 +2575,16 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
             }
             std::mem::swap(&mut x, &mut trial);
             std::mem::swap(&mut r, &mut r_trial);
+            if kinetic && !self.dlft_frozen {
+                // the active set repeats between iterates: freeze it, Newton
+                // then solves the smooth fixed-set residual
+                if self.dlft_sets == previous {
+                    frozen.clone_from(&self.dlft_sets);
+                    self.dlft_frozen = true;
+                } else {
+                    previous.clone_from(&self.dlft_sets);
+                }
+            }
             // full Newton refreshes at every iterate; chord keeps the factors
             if settings.chord.is_none() {
                 lu = None;
@@ -2402,13 +2679,13 @@ impl<L: FrictionLaw, E: Excitation> ContinuationProblem for ParameterProblem<'_,
         let omega = self.set(p)?;
         match self.parameter {
             Parameter::Frequency => self.hb.jacobian(x, omega, fx, fp),
+            Parameter::ForcingScale { .. } if self.hb.has_dlft() => self
+                .hb
+                .dlft_parameter_jacobian(x, omega, Sensitivity::Forcing, fx, fp),
+            Parameter::NormalLoadScale { .. } if self.hb.has_dlft() => self
+                .hb
+                .dlft_parameter_jacobian(x, omega, Sensitivity::Load, fx, fp),
             Parameter::ForcingScale { .. } => {
-                if self.hb.has_dlft() {
-                    return Err(Error::Unsupported {
-                        what: "forcing-scale continuation with a DLFT (set-valued) contact",
-                        reason: "the forcing sensitivity of the DLFT force is not implemented",
-                    });
-                }
                 let mut fo = std::mem::take(&mut self.fp_omega);
                 fo.resize(fp.len(), 0.0);
                 let out = self.hb.jacobian(x, omega, fx, &mut fo);
