@@ -455,14 +455,7 @@ impl Aft {
                 j += 1;
                 continue;
             }
-            self.row_a.fill(0.0);
-            while j < n && self.stick[j] && self.anchor[j] == i {
-                let tau = TAU * j as f64 * inv_n;
-                for (r, c) in self.row_a.iter_mut().zip(&self.layout) {
-                    *r += basis(*c, tau);
-                }
-                j += 1;
-            }
+            j = self.sum_stick_run(j, i);
             let tau_i = TAU * i as f64 * inv_n;
             for (r, c) in self.row_b.iter_mut().zip(&self.layout) {
                 *r = omega * basis_rate(*c, tau_i);
@@ -851,14 +844,7 @@ impl Aft {
                 continue;
             }
             // run of stick samples with the same anchor
-            self.row_a.fill(0.0);
-            while j < n && self.stick[j] && self.anchor[j] == i {
-                let tau = TAU * j as f64 * inv_n;
-                for (r, c) in self.row_a.iter_mut().zip(&self.layout) {
-                    *r += basis(*c, tau);
-                }
-                j += 1;
-            }
+            j = self.sum_stick_run(j, i);
             let tau_i = TAU * i as f64 * inv_n;
             for (r, c) in self.row_b.iter_mut().zip(&self.layout) {
                 *r = basis(*c, tau_i);
@@ -870,6 +856,24 @@ impl Aft {
                 }
             }
         }
+    }
+}
+
+impl Aft {
+    /// Sums the basis `φ_A(τ_j)` over the run of stick samples from `j` whose
+    /// anchor is `i` into `row_a`; returns the sample after the run.
+    fn sum_stick_run(&mut self, mut j: usize, i: usize) -> usize {
+        let n = self.n_t;
+        let inv_n = 1.0 / n as f64;
+        self.row_a.fill(0.0);
+        while j < n && self.stick[j] && self.anchor[j] == i {
+            let tau = TAU * j as f64 * inv_n;
+            for (r, c) in self.row_a.iter_mut().zip(&self.layout) {
+                *r += basis(*c, tau);
+            }
+            j += 1;
+        }
+        j
     }
 }
 
