@@ -881,3 +881,32 @@ fn dlft_load_and_forcing_continuation_matches_standalone_solves() {
         }
     }
 }
+
+#[test]
+#[ignore = "a survey (33 solves up to H = 15), printed for docs/frequency-domain.md"]
+fn dlft_stribeck_solve_survey_over_frequency() {
+    // the Stribeck oscillator of `stribeck_system`, ε = 1, each Ω solved from
+    // its linear guess (100 iterations): which solves converge; a failure
+    // must be a NoConvergence with its last iterate, never another error
+    let mut failures = 0;
+    for (h, n_t) in [(5usize, 128usize), (7, 256), (15, 1024)] {
+        let mut line = String::new();
+        for k in 0..11 {
+            let w = 0.6 + 0.1 * k as f64;
+            let mut hb = stribeck_hb(h, n_t, 1.0);
+            let x0 = hb.linear_guess(w).unwrap();
+            let settings = NewtonSettings::default().max_iterations(100);
+            match hb.solve(&x0, w, &settings) {
+                Ok(s) => line += &format!(" {w:.1}: ok ({} it)", s.iterations),
+                Err(f) => {
+                    assert!(matches!(f.error, Error::NoConvergence { .. }), "{f}");
+                    assert_eq!(f.x.len(), hb.unknowns());
+                    failures += 1;
+                    line += &format!(" {w:.1}: FAIL ({:.0e})", f.residual);
+                }
+            }
+        }
+        println!("H = {h}:{line}");
+    }
+    println!("{failures} of 33 solves did not converge");
+}
