@@ -26,11 +26,13 @@ use nalgebra::DMatrix;
 use stickslip::analysis::bifurcation::{sliding_bifurcations, SlidingKind, SlidingSweep};
 use stickslip::analysis::sliding::StickCriterion;
 use stickslip::analysis::steady::{steady_state, SteadyOptions};
-use stickslip::continuation::{ContinuationSettings, StopReason};
+use stickslip::continuation::{ContinuationProblem, ContinuationSettings, StopReason};
 use stickslip::integrate::{solve, Dopri5, EventSource, Output, SolveOptions, Tolerances};
-use stickslip::periodic::{continue_hybrid, stick_phases, OrbitFamily, ParametricOde};
+use stickslip::periodic::{
+    continue_hybrid, stick_phases, OrbitFamily, ParameterColumn, ParametricOde,
+};
 use stickslip::prelude::*;
-use stickslip::system::{FrictionSystem, OdeJacobian, OdeSystem};
+use stickslip::system::{OdeJacobian, OdeSystem};
 use stickslip::{Error, Result};
 
 fn dopri() -> Result<Dopri5> {
@@ -44,115 +46,9 @@ fn dopri_unwrapped() -> Dopri5 {
     })
 }
 
-fn oscillator(w: f64) -> Result<Oscillator<CoulombStribeck, Harmonic>> {
-    let law = CoulombStribeck::new(Stribeck::new(0.4, 0.3, 0.1, 2.0)?);
-    Oscillator::new(1.0, 0.05, 1.5, law, Harmonic::uniform(1.0, w)?)
-}
-
-/// The oscillator with the excitation frequency ω as the parameter.
-#[derive(Debug, Clone)]
-struct Forced {
-    osc: Oscillator<CoulombStribeck, Harmonic>,
-    w: f64,
-}
-
-impl Forced {
-    fn new(w: f64) -> Result<Self> {
-        Ok(Self {
-            osc: oscillator(w)?,
-            w,
-        })
-    }
-}
-
-impl OdeSystem for Forced {
-    fn dim(&self) -> usize {
-        self.osc.dim()
-    }
-    fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
-        self.osc.rhs(t, y, dy)
-    }
-    fn period(&self) -> Option<f64> {
-        self.osc.period()
-    }
-    fn guards(&self) -> usize {
-        self.osc.guards()
-    }
-    fn guard(&self, k: usize, t: f64, y: &[f64]) -> f64 {
-        self.osc.guard(k, t, y)
-    }
-    fn switch_mode(&self, k: usize, t: f64, y: &mut [f64]) {
-        self.osc.switch_mode(k, t, y)
-    }
-    fn consistent_modes(&self, t: f64, y: &mut [f64]) {
-        self.osc.consistent_modes(t, y)
-    }
-    fn is_mode_entry(&self, i: usize) -> bool {
-        self.osc.is_mode_entry(i)
-    }
-}
-
-impl OdeJacobian for Forced {
-    fn jacobian(&self, t: f64, y: &[f64], jac: &mut DMatrix<f64>) {
-        self.osc.jacobian(t, y, jac)
-    }
-}
-
-impl ParametricOde for Forced {
-    fn parameter(&self) -> f64 {
-        self.w
-    }
-    fn set_parameter(&mut self, p: f64) -> Result<()> {
-        self.osc = oscillator(p)?;
-        self.w = p;
-        Ok(())
-    }
-    /// `∂F/∂ω` of `A sin ωt` (not used by a hybrid family, whose parameter
-    /// column is a central difference).
-    fn parameter_derivative(&self, t: f64, _y: &[f64], dfdp: &mut [f64]) {
-        dfdp.fill(0.0);
-        dfdp[1] = t * (self.w * t).cos();
-    }
-    fn period_derivative(&self) -> f64 {
-        -2.0 * PI / (self.w * self.w)
-    }
-}
-
-impl FrictionSystem for Forced {
-    fn contacts(&self) -> usize {
-        self.osc.contacts()
-    }
-    fn relative_velocity(&self, j: usize, y: &[f64]) -> f64 {
-        self.osc.relative_velocity(j, y)
-    }
-    fn relative_displacement(&self, j: usize, y: &[f64]) -> f64 {
-        self.osc.relative_displacement(j, y)
-    }
-    fn friction_coefficient(&self, j: usize, t: f64, y: &[f64]) -> f64 {
-        self.osc.friction_coefficient(j, t, y)
-    }
-    fn normal_load(&self, j: usize) -> f64 {
-        self.osc.normal_load(j)
-    }
-    fn contact_energy(&self, j: usize, y: &[f64]) -> f64 {
-        self.osc.contact_energy(j, y)
-    }
-    fn contact_dissipation(&self, j: usize, t: f64, y: &[f64]) -> f64 {
-        self.osc.contact_dissipation(j, t, y)
-    }
-    fn mechanical_energy(&self, y: &[f64]) -> f64 {
-        self.osc.mechanical_energy(y)
-    }
-    fn input_power(&self, t: f64, y: &[f64]) -> f64 {
-        self.osc.input_power(t, y)
-    }
-    fn viscous_power(&self, y: &[f64]) -> f64 {
-        self.osc.viscous_power(y)
-    }
-    fn sticking(&self, j: usize, t: f64, y: &[f64]) -> Option<bool> {
-        self.osc.sticking(j, t, y)
-    }
-}
+#[path = "../examples/support/set_valued_forced.rs"]
+mod set_valued_forced;
+use set_valued_forced::{oscillator, Forced};
 
 /// Brute force at ω: the long-run steady state and its stick phases per
 /// period, counted independently of `periodic` (mode switches out of the
@@ -215,6 +111,11 @@ fn stick_phases_vanish_along_the_branch() -> Result<()> {
         .max_points(200)
         .max_turn(0.5)?;
     let hb = continue_hybrid(&mut family, &x0, w0, &settings, 1e-6)?;
+    // the corrector's parameter column came from the variational equation
+    assert_eq!(
+        family.parameter_column_used(),
+        Some(ParameterColumn::Variational)
+    );
     let pts = &hb.branch.points;
     assert_eq!(
         hb.branch.stop,
@@ -433,4 +334,255 @@ fn jenkins_ring_reduced_shooting_with_saltation_1nd() -> Result<()> {
 #[test]
 fn jenkins_ring_reduced_shooting_with_saltation_2nd() -> Result<()> {
     jenkins_reduced_vs_full(2)
+}
+
+// ---------------------------------------------------------------------------
+// The analytic parameter column of a hybrid family against central
+// differences of its own residual (an independent computation: plain end
+// states at p ± h, no sensitivity): with the step halved, the difference's
+// error must fall by ≈ 4 (O(h²)) towards the analytic column, and the
+// Richardson extrapolation (4 D(h/2) − D(h))/3 must land on it.
+
+/// The analytic `R_p` at `(x, p)` and the central differences
+/// `[R(x, p + h) − R(x, p − h)] / 2h` for each step of `hs`.
+fn column_and_differences<S: ParametricOde>(
+    family: &mut OrbitFamily<S, Dopri5>,
+    x: &[f64],
+    p: f64,
+    hs: &[f64],
+) -> Result<(Vec<f64>, Vec<Vec<f64>>)> {
+    let n = x.len();
+    let mut fx = DMatrix::zeros(n, n);
+    let mut col = vec![0.0; n];
+    family.jacobian(x, p, &mut fx, &mut col)?;
+    assert_eq!(
+        family.parameter_column_used(),
+        Some(ParameterColumn::Variational)
+    );
+    let mut diffs = Vec::new();
+    for &h in hs {
+        let (mut rp, mut rm) = (vec![0.0; n], vec![0.0; n]);
+        family.residual(x, p + h, &mut rp)?;
+        family.residual(x, p - h, &mut rm)?;
+        diffs.push(
+            rp.iter()
+                .zip(&rm)
+                .map(|(a, b)| (a - b) / (2.0 * h))
+                .collect(),
+        );
+    }
+    family.system_mut().set_parameter(p)?;
+    Ok((col, diffs))
+}
+
+fn inf_dist(a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()))
+}
+
+fn sci(v: &[f64]) -> String {
+    let s: Vec<String> = v.iter().map(|x| format!("{x:.3e}")).collect();
+    s.join(", ")
+}
+
+/// Steps of the sweep (halved each time).
+const SWEEP: [f64; 5] = [1.6e-2, 8e-3, 4e-3, 2e-3, 1e-3];
+
+/// Asserts the O(h²) convergence of the differences to `col`; returns the
+/// relative error of the last difference.
+fn assert_limit(what: &str, col: &[f64], diffs: &[Vec<f64>]) -> f64 {
+    let scale = col.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+    let errs: Vec<f64> = diffs.iter().map(|d| inf_dist(d, col) / scale).collect();
+    let rich: Vec<f64> = diffs
+        .windows(2)
+        .map(|w| {
+            let r: Vec<f64> = w[0]
+                .iter()
+                .zip(&w[1])
+                .map(|(a, b)| (4.0 * b - a) / 3.0)
+                .collect();
+            inf_dist(&r, col) / scale
+        })
+        .collect();
+    eprintln!(
+        "{what}: R_p = {col:?}\n  errors {}\n  Richardson {}",
+        sci(&errs),
+        sci(&rich)
+    );
+    for (k, w) in errs.windows(2).enumerate() {
+        let ratio = w[0] / w[1];
+        assert!(
+            (3.0..5.0).contains(&ratio),
+            "{what}: error ratio {ratio} at h = {} (errors {})",
+            SWEEP[k],
+            sci(&errs)
+        );
+    }
+    let last = errs[errs.len() - 1];
+    let best = rich[rich.len() - 1];
+    assert!(
+        best < 0.1 * last,
+        "{what}: Richardson {best:e} vs last difference {last:e}"
+    );
+    last
+}
+
+/// The set-valued oscillator at ω = 0.55 (two stick phases per period) and
+/// ω = 0.75 (pure slip). With the Stribeck curve `f(0⁺) = f_s`, so the
+/// acceleration is continuous at a breakaway and `∂h/∂ω` drops out of the
+/// jump; the static–kinetic law (`f_s = 0.4`, `f_k = 0.3`: the acceleration
+/// jumps by `N0 (f_s − f_k)` at a breakaway) needs it: without it the column
+/// is off by far more than the differences' error.
+#[test]
+fn set_valued_parameter_column_is_the_limit_of_central_differences() -> Result<()> {
+    for (w, stick) in [(0.55, 2), (0.75, 0)] {
+        let (y, c) = brute_force(w)?;
+        assert_eq!(c, stick);
+        let mut family = OrbitFamily::new(Forced::new(w)?, dopri()?, 1, 0.0)?;
+        let x = y[..2].to_vec();
+        let (col, diffs) = column_and_differences(&mut family, &x, w, &SWEEP)?;
+        assert_limit(&format!("Stribeck ω = {w}"), &col, &diffs);
+    }
+    let w = 0.55;
+    let law = StaticKinetic::new(0.4, 0.3)?;
+    let sys = Forced::with_law(law, w)?;
+    let st = steady_state(
+        &sys.osc,
+        &mut dopri()?,
+        &sys.osc.rest_state(),
+        0.0,
+        &SteadyOptions::new(2.0 * PI / w)?
+            .tolerance(1e-9)?
+            .max_periods(2000),
+    )?;
+    assert_eq!(st.k, Some(1));
+    assert!(
+        stick_phases(&sys.osc, &mut dopri()?, &st.y, 0.0, 2.0 * PI / w)? > 0,
+        "the static-kinetic orbit sticks"
+    );
+    let x = st.y[..2].to_vec();
+    let mut family = OrbitFamily::new(sys.clone(), dopri()?, 1, 0.0)?;
+    let (col, diffs) = column_and_differences(&mut family, &x, w, &SWEEP)?;
+    let last = assert_limit("static-kinetic ω = 0.55", &col, &diffs);
+    let mut frozen = sys;
+    frozen.frozen_guards = true;
+    let mut wrong = OrbitFamily::new(frozen, dopri()?, 1, 0.0)?;
+    let (bad, _) = column_and_differences(&mut wrong, &x, w, &[])?;
+    let scale = col.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+    let off = inf_dist(&bad, &col) / scale;
+    eprintln!("  without ∂h/∂ω: off by {off:.3e}");
+    assert!(off > 100.0 * last, "{off:e} vs {last:e}");
+    Ok(())
+}
+
+/// A single-dof Jenkins oscillator (`q̈ + 0.1 q̇ + q + λ = sin ωt`, the
+/// slider's spring `k_t = 3` and Coulomb `N f = 0.3`) with ω as the parameter.
+#[derive(Debug, Clone)]
+struct JenkinsForced {
+    sys: MechanicalSystem<CoulombStribeck, Harmonic>,
+    w: f64,
+}
+
+impl JenkinsForced {
+    fn build(w: f64) -> Result<MechanicalSystem<CoulombStribeck, Harmonic>> {
+        use stickslip::system::{Contact, Matrices};
+        let m = Matrices::diagonal(&[1.0], &[0.1], &[1.0])?;
+        let slider = CoulombStribeck::new(Stribeck::coulomb(0.3)?);
+        let c = Contact::grounded(0, 1.0, slider)?.with_tangential_stiffness(3.0)?;
+        MechanicalSystem::new(m, vec![c], Harmonic::uniform(1.0, w)?)
+    }
+    fn new(w: f64) -> Result<Self> {
+        Ok(Self {
+            sys: Self::build(w)?,
+            w,
+        })
+    }
+}
+
+impl OdeSystem for JenkinsForced {
+    fn dim(&self) -> usize {
+        self.sys.dim()
+    }
+    fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
+        self.sys.rhs(t, y, dy)
+    }
+    fn period(&self) -> Option<f64> {
+        self.sys.period()
+    }
+    fn guards(&self) -> usize {
+        self.sys.guards()
+    }
+    fn guard(&self, k: usize, t: f64, y: &[f64]) -> f64 {
+        self.sys.guard(k, t, y)
+    }
+    fn switch_mode(&self, k: usize, t: f64, y: &mut [f64]) {
+        self.sys.switch_mode(k, t, y)
+    }
+    fn consistent_modes(&self, t: f64, y: &mut [f64]) {
+        self.sys.consistent_modes(t, y)
+    }
+    fn is_mode_entry(&self, i: usize) -> bool {
+        self.sys.is_mode_entry(i)
+    }
+}
+
+impl OdeJacobian for JenkinsForced {
+    fn jacobian(&self, t: f64, y: &[f64], jac: &mut DMatrix<f64>) {
+        self.sys.jacobian(t, y, jac)
+    }
+}
+
+impl ParametricOde for JenkinsForced {
+    fn parameter(&self) -> f64 {
+        self.w
+    }
+    fn set_parameter(&mut self, p: f64) -> Result<()> {
+        self.sys = Self::build(p)?;
+        self.w = p;
+        Ok(())
+    }
+    /// `∂(sin ωt)/∂ω = t cos ωt` on the blade in every mode (the massless
+    /// slider's equations, `ṡ = 0` stuck and `ṡ = u̇` slipping, carry no force).
+    fn parameter_derivative(&self, t: f64, _y: &[f64], dfdp: &mut [f64]) {
+        dfdp.fill(0.0);
+        dfdp[self.sys.velocity_index(0)] = t * (self.w * t).cos();
+    }
+    fn period_derivative(&self) -> f64 {
+        -2.0 * PI / (self.w * self.w)
+    }
+    /// The slider's guards (`m ṡ` slipping, the spring force against `N f_s`
+    /// stuck) depend on the state only.
+    fn guard_parameter_derivative(&self, _k: usize, _t: f64, _y: &[f64]) -> Option<f64> {
+        Some(0.0)
+    }
+}
+
+#[test]
+fn jenkins_parameter_column_is_the_limit_of_central_differences() -> Result<()> {
+    let w = 0.9;
+    let jf = JenkinsForced::new(w)?;
+    let t = 2.0 * PI / w;
+    let st = steady_state(
+        &jf.sys,
+        &mut dopri()?,
+        &jf.sys.rest_state(),
+        0.0,
+        &SteadyOptions::new(t)?.tolerance(1e-9)?.max_periods(2000),
+    )?;
+    assert_eq!(st.k, Some(1));
+    // the orbit sticks and slips: slider mode switches within the period
+    let traj = solve(
+        &jf.sys,
+        &mut dopri()?,
+        &st.y,
+        (0.0, t),
+        &SolveOptions::new(Output::Final).record_mode_switches(),
+    )?;
+    assert!(traj.events.len() >= 2, "{} switches", traj.events.len());
+    let mut family = OrbitFamily::new(jf, dopri()?, 1, 0.0)?;
+    let x: Vec<f64> = family.continuous().iter().map(|&i| st.y[i]).collect();
+    let (col, diffs) = column_and_differences(&mut family, &x, w, &SWEEP)?;
+    assert_limit("Jenkins ω = 0.9", &col, &diffs);
+    Ok(())
 }

@@ -44,6 +44,7 @@ pub mod modal_figs;
 pub mod model_forms;
 pub mod oscillators;
 pub mod plot;
+pub mod set_valued_forced;
 pub mod sweep_disk;
 
 pub use cli::Cli;

@@ -13,17 +13,36 @@
 //! equations and the saltation matrix
 //! `S = I + (F⁺ − F⁻) ∇hᵀ / (∇hᵀ F⁻ + ∂h/∂t)` at every switch (Leine &
 //! Nijmeijer, *Dynamics and Bifurcations of Non-Smooth Mechanical Systems*,
-//! 2004), exactly as for [`super::shoot`]. The parameter column would need,
-//! at every switch, the jump `(F⁺ − F⁻) (∇hᵀψ + ∂h/∂p) / (∇hᵀF⁻ + ∂h/∂t)` of
-//! the sensitivity `ψ = ∂y/∂p` (the switching time moves with `p`), and
-//! `∂h/∂p` of the guards is not part of the [`OdeSystem`] interface (the stick
-//! guard `f_s − |f_hold|` depends on the forcing, so on Ω and on the normal
-//! load). So `R_p` of a hybrid family is the central difference
-//! `[φ_c(p + h) − φ_c(p − h)] / 2h` of the end state at fixed `x`,
+//! 2004), exactly as for [`super::shoot`].
+//!
+//! **Parameter column** ([`ParameterColumn::Variational`](super::ParameterColumn::Variational), the default). The
+//! sensitivity `ψ = ∂y/∂p` at fixed time obeys, between switches,
+//! `ψ' = J ψ + ∂F/∂p` (`F`, `J` of the current mode, `ψ(t₀) = 0`), integrated
+//! as one more column of [`Variational`]. At a switch at `t_s(p)`, where
+//! `h(t_s, y(t_s; p); p) = 0`, differentiating gives
+//! `dt_s/dp = −(∇hᵀψ⁻ + ∂h/∂p)/(∇hᵀF⁻ + ∂h/∂t)`, and since the state is
+//! continuous there while its rate jumps from `F⁻` to `F⁺`,
+//!
+//! `ψ⁺ = ψ⁻ − (F⁺ − F⁻) dt_s/dp = S ψ⁻ + (F⁺ − F⁻) ∂h/∂p / (∇hᵀF⁻ + ∂h/∂t)`
+//!
+//! with the saltation matrix `S` above (Leine & Nijmeijer 2004, the
+//! saltation matrix of a switching boundary, with the extra term of a
+//! boundary that moves with the parameter). `∂h/∂p` comes from
+//! [`ParametricOde::guard_parameter_derivative`]: the stick guard
+//! `f_s − |f_hold|` of a holding-force law moves with the forcing (so with Ω)
+//! and with the normal load; slip guards and the Jenkins slider's guards
+//! depend on the state only. The end time `t₀ + kT(p)` moves with the
+//! period when `p = Ω`, so
+//!
+//! `R_p = ψ(t_end) + k T'(p) F(t_end, y(t_end))` (entries `c`).
+//!
+//! `tests/periodic_hybrid.rs` checks it against central differences with a
+//! step sweep (their error falls as `h²` towards it). A system without
+//! `∂h/∂p` (`None`), or [`ParameterColumn::CentralDifference`](super::ParameterColumn::CentralDifference), takes
+//! `R_p = [φ_c(p + h) − φ_c(p − h)] / 2h` of the end state at fixed `x`,
 //! `h = 10⁻⁵ max(1, |p|)` (two more integrations per Jacobian; the end time
-//! `t₀ + kT(p ± h)` moves with the period, so `T'(p)` is included). With
-//! integration noise `δ` the error of `R_p` is `O(δ/h + h²)`, `≈ 10⁻⁷` at
-//! `rtol = 10⁻¹²`: it slows the corrector by a factor of that order only.
+//! moves with the period, so `T'(p)` is included). With integration noise
+//! `δ` its error is `O(δ/h + h²)`, `≈ 10⁻⁷` at `rtol = 10⁻¹²`.
 //!
 //! **Sliding bifurcations.** Where the number of stick phases per period
 //! changes (a stick phase shrinks to zero length or appears), the orbit passes

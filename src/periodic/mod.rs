@@ -56,7 +56,8 @@
 //! saltation matrix at its start collapses the velocity direction, so an orbit
 //! with a stick phase has an exact zero multiplier. Hybrid orbits are
 //! continued by [`OrbitFamily`] on the continuous entries (parameter column
-//! by central differences) and [`continue_hybrid`], which records the number
+//! from the variational equation in `p` with its jumps at the switches, or by
+//! central differences: [`ParameterColumn`]) and [`continue_hybrid`], which records the number
 //! of stick phases per orbit along the branch and locates where it changes
 //! (sliding bifurcations; [`hybrid`]).
 //!
@@ -86,7 +87,7 @@
 //! # Ok::<(), stickslip::Error>(())
 //! ```
 
-use std::cell::RefCell;
+use std::cell::{Cell, RefCell};
 use std::f64::consts::PI;
 use std::fmt;
 
@@ -115,9 +116,49 @@ pub trait ParametricOde: OdeJacobian {
     fn period_derivative(&self) -> f64 {
         0.0
     }
+    /// `∂h_k/∂p` of mode guard `k` ([`OdeSystem::guard`]) at `(t, y)`, for a
+    /// hybrid system: what the analytic parameter column of a hybrid
+    /// [`OrbitFamily`] needs at every switch (the switching time moves with
+    /// `p`; see [`hybrid`]). Zero for a guard that depends on the state only
+    /// (a slip guard `m·v_rel`, the stick guard of a Jenkins slider); for the
+    /// stick guard `f_s − |f_hold|` of a holding-force law
+    /// `−sign(f_hold) ∂f_hold/∂p` (the forcing, the normal load enter
+    /// `f_hold`). Round-off terms of a guard (its velocity-noise margin) may
+    /// be left out.
+    ///
+    /// `None` (the default): not provided; a hybrid family then takes its
+    /// parameter column by central differences. A system that provides it
+    /// must give, in [`Self::parameter_derivative`], `∂F/∂p` of the vector
+    /// field of the mode stored in `y` (zero in the velocity rows of a sticking
+    /// contact, whose holding force absorbs the forcing).
+    fn guard_parameter_derivative(&self, k: usize, t: f64, y: &[f64]) -> Option<f64> {
+        let _ = (k, t, y);
+        None
+    }
+}
+
+/// How the parameter column `R_p` of a hybrid [`OrbitFamily`] is formed
+/// (smooth systems always use the variational equation).
+///
+/// * `Variational` (default): `ψ' = J ψ + ∂F/∂p` integrated with the
+///   monodromy, with the jump `(F⁺ − F⁻)(∇hᵀψ + ∂h/∂p)/(∇hᵀF⁻ + ∂h/∂t)` at
+///   every switch (see [`hybrid`]); one augmented column, no extra
+///   integration. Falls back to `CentralDifference` for an evaluation in
+///   which a switch meets a guard whose
+///   [`ParametricOde::guard_parameter_derivative`] is `None`.
+/// * `CentralDifference`: `[φ(p + h) − φ(p − h)]/2h` at fixed unknowns,
+///   `h = 10⁻⁵ max(1, |p|)`: two more integrations per Jacobian.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ParameterColumn {
+    /// The variational equation in `p` with the jumps at the switches.
+    #[default]
+    Variational,
+    /// Central differences of the end state in `p`.
+    CentralDifference,
 }
 
 type ParamFn<S> = fn(&S, f64, &[f64], &mut [f64]);
+type GuardParamFn<S> = fn(&S, usize, f64, &[f64]) -> Option<f64>;
 
 /// The state augmented with its variational equations:
 /// `z = (y, Φ e₁, …, Φ e_n [, ψ])`, `y' = F`, `Φ' = J Φ`, `ψ' = J ψ + ∂F/∂p`.
@@ -131,6 +172,11 @@ pub struct Variational<'a, S: ?Sized> {
     /// Indices of the continuous entries (all but the mode entries).
     cont: Vec<usize>,
     param: Option<ParamFn<S>>,
+    /// `∂h_k/∂p` of the guards, with the parameter column.
+    guard_param: Option<GuardParamFn<S>>,
+    /// Set when a switch met a guard without `∂h/∂p` (the parameter column
+    /// is then incomplete).
+    missing_guard_derivative: Cell<bool>,
     jac: RefCell<DMatrix<f64>>,
     /// The structured Jacobian, for systems that provide one (chains).
     blocks: RefCell<Option<BlockTridiagonal>>,
@@ -166,6 +212,8 @@ impl<'a, S: OdeJacobian + ?Sized> Variational<'a, S> {
             n,
             cont: (0..n).filter(|&i| !sys.is_mode_entry(i)).collect(),
             param: None,
+            guard_param: None,
+            missing_guard_derivative: Cell::new(false),
             jac: RefCell::new(DMatrix::zeros(n, n)),
             blocks: RefCell::new(BlockTridiagonal::with_structure(sys.jacobian_structure())),
             dfdp: RefCell::new(vec![0.0; n]),
@@ -192,6 +240,7 @@ impl<'a, S: ParametricOde + ?Sized> Variational<'a, S> {
     pub fn with_parameter(sys: &'a S) -> Result<Self> {
         let mut v = Self::new(sys)?;
         v.param = Some(<S as ParametricOde>::parameter_derivative);
+        v.guard_param = Some(<S as ParametricOde>::guard_parameter_derivative);
         Ok(v)
     }
 }
@@ -262,7 +311,10 @@ impl<S: OdeJacobian + ?Sized> OdeSystem for Variational<'_, S> {
     /// (Leine & Nijmeijer 2004), with `F∓` the vector fields of the
     /// old and new mode at the switch and `h` the guard being left. The guard's
     /// gradient is a central difference (at switches only; the guards are
-    /// smooth within a mode).
+    /// smooth within a mode). The parameter column jumps by
+    /// `ψ⁺ = ψ⁻ + (F⁺ − F⁻)(∇hᵀψ⁻ + ∂h/∂p)/(∇hᵀF⁻ + ∂h/∂t)`, the switching
+    /// time moving by `dt_s/dp = −(∇hᵀψ⁻ + ∂h/∂p)/(∇hᵀF⁻ + ∂h/∂t)`
+    /// ([`ParametricOde::guard_parameter_derivative`]).
     fn switch_mode(&self, k: usize, t: f64, z: &mut [f64]) {
         let n = self.n;
         let y_old = z[..n].to_vec();
@@ -298,8 +350,17 @@ impl<S: OdeJacobian + ?Sized> OdeSystem for Variational<'_, S> {
         if denom.abs() <= 1e-8 * norm(&jump) * norm(&grad) {
             return;
         }
-        for col in z[n..].chunks_exact_mut(n) {
-            let s = grad.iter().zip(col.iter()).map(|(a, b)| a * b).sum::<f64>() / denom;
+        // ∂h/∂p for the parameter column (chunk n, after the n columns of Φ)
+        let h_p = match self.param.and(self.guard_param) {
+            Some(g) => g(self.sys, k, t, &y_old).unwrap_or_else(|| {
+                self.missing_guard_derivative.set(true);
+                0.0
+            }),
+            None => 0.0,
+        };
+        for (c, col) in z[n..].chunks_exact_mut(n).enumerate() {
+            let extra = if c == n { h_p } else { 0.0 };
+            let s = (grad.iter().zip(col.iter()).map(|(a, b)| a * b).sum::<f64>() + extra) / denom;
             if s != 0.0 || !s.is_finite() {
                 for (c, j) in col.iter_mut().zip(&jump) {
                     *c += j * s;
@@ -1087,6 +1148,10 @@ pub struct OrbitFamily<S, I> {
     t0: f64,
     /// The continuous state entries: the unknowns (all entries of a smooth system).
     cont: Vec<usize>,
+    /// How a hybrid family forms `R_p`.
+    column: ParameterColumn,
+    /// How the cached evaluation formed it.
+    column_used: Option<ParameterColumn>,
     cache: Option<Evaluation>,
     floquet: Option<(Vec<f64>, f64, Floquet)>,
 }
@@ -1109,7 +1174,7 @@ where
     /// Period-`k` orbits of `sys` (`k ≥ 1`) starting at phase `t0`,
     /// integrated with `integrator`. For a hybrid system (mode guards) the
     /// unknowns are the continuous entries [`Self::continuous`] and the
-    /// parameter column is a central difference ([`hybrid`]).
+    /// parameter column is formed as [`Self::parameter_column`] sets ([`hybrid`]).
     /// Errors: `k = 0`, no period, a state too large ([`MAX_DIM`]).
     pub fn new(sys: S, integrator: I, k: usize, t0: f64) -> Result<Self> {
         ShootingOptions::new().periods(k)?;
@@ -1122,9 +1187,29 @@ where
             k,
             t0,
             cont,
+            column: ParameterColumn::default(),
+            column_used: None,
             cache: None,
             floquet: None,
         })
+    }
+    /// Sets how a hybrid family forms its parameter column `R_p` (default
+    /// [`ParameterColumn::Variational`]; a smooth family always uses the
+    /// variational equation).
+    pub fn parameter_column(self, column: ParameterColumn) -> Self {
+        Self {
+            column,
+            cache: None,
+            floquet: None,
+            ..self
+        }
+    }
+    /// How the last evaluation formed `R_p` (`None` before the first one):
+    /// [`ParameterColumn::CentralDifference`] when asked for, or when the
+    /// variational column met a guard without
+    /// [`ParametricOde::guard_parameter_derivative`].
+    pub fn parameter_column_used(&self) -> Option<ParameterColumn> {
+        self.column_used
     }
     /// The system (at the parameter of the last evaluation).
     pub fn system(&self) -> &S {
@@ -1167,8 +1252,26 @@ where
         let t = ShootingOptions::new().forcing_period(&self.sys)?;
         let span = self.k as f64 * t;
         if self.sys.guards() > 0 {
-            // hybrid: unknowns the continuous entries, R_p by central differences
+            // hybrid: unknowns the continuous entries; R_p from the
+            // variational equation with its jumps at the switches, or by
+            // central differences (see `hybrid`)
             let y = hybrid::full_state(&self.sys, &self.cont, self.t0, x)?;
+            if self.column == ParameterColumn::Variational {
+                let var = Variational::with_parameter(&self.sys)?;
+                let fd = flow(&var, &mut self.integrator, self.t0, &y, span)?;
+                if !var.missing_guard_derivative.get() {
+                    let fp = self.end_time_correction(&fd, span);
+                    self.cache = Some(Evaluation {
+                        x: x.to_vec(),
+                        p,
+                        r: self.cont.iter().map(|&i| fd.y_end[i] - y[i]).collect(),
+                        m: fd.monodromy,
+                        fp: self.cont.iter().map(|&i| fp[i]).collect(),
+                    });
+                    self.column_used = Some(ParameterColumn::Variational);
+                    return Ok(());
+                }
+            }
             let var = Variational::new(&self.sys)?;
             let fd = flow(&var, &mut self.integrator, self.t0, &y, span)?;
             let r: Vec<f64> = self.cont.iter().map(|&i| fd.y_end[i] - y[i]).collect();
@@ -1188,13 +1291,30 @@ where
                 m: fd.monodromy,
                 fp,
             });
+            self.column_used = Some(ParameterColumn::CentralDifference);
             return Ok(());
         }
         let var = Variational::with_parameter(&self.sys)?;
         let fd = flow(&var, &mut self.integrator, self.t0, x, span)?;
-        let n = x.len();
         let r: Vec<f64> = fd.y_end.iter().zip(x).map(|(a, b)| a - b).collect();
-        let mut fp = fd.sensitivity.unwrap_or_else(|| vec![0.0; n]);
+        let fp = self.end_time_correction(&fd, span);
+        self.cache = Some(Evaluation {
+            x: x.to_vec(),
+            p,
+            r,
+            m: fd.monodromy,
+            fp,
+        });
+        self.column_used = Some(ParameterColumn::Variational);
+        Ok(())
+    }
+
+    /// `ψ(t_end) + k T'(p) F(t_end, y(t_end))`: the sensitivity at fixed end
+    /// time plus the move of the end time `t₀ + kT(p)` with the period
+    /// (all `n` entries).
+    fn end_time_correction(&self, fd: &FlowDerivatives, span: f64) -> Vec<f64> {
+        let n = fd.y_end.len();
+        let mut fp = fd.sensitivity.clone().unwrap_or_else(|| vec![0.0; n]);
         let dt = self.k as f64 * self.sys.period_derivative();
         if dt != 0.0 {
             let mut f = vec![0.0; n];
@@ -1203,14 +1323,7 @@ where
                 *a += dt * b;
             }
         }
-        self.cache = Some(Evaluation {
-            x: x.to_vec(),
-            p,
-            r,
-            m: fd.monodromy,
-            fp,
-        });
-        Ok(())
+        fp
     }
 
     /// Floquet multipliers at `(x, p)` (computed once per point).
