@@ -15,6 +15,10 @@
 //!   Arnoldi ([`stickslip::periodic::leading_multipliers`]), with the analytic
 //!   and the central-difference `J w`, against one full monodromy (and the
 //!   full shooting for N ≤ 60).
+//! * `--krylov --law lugre`: the same on the stiff LuGre chain, every
+//!   product a one-column tangent solve through [`Rodas4Variational`] (each
+//!   RODAS4 step's factorisation), against the full monodromy and the full
+//!   shooting with the same integrator (rtol 1e-10).
 //!
 //! The default mode also runs the columns' error test with the old
 //! entrywise weighting ([`ColumnWeighting::Entrywise`]) beside the default.
@@ -30,6 +34,7 @@
 //! cargo run --release --example periodic_cost -- --law lugre --n 6,12,30 --repeat 3
 //! cargo run --release --example periodic_cost -- --krylov --n 30 --repeat 3
 //! cargo run --release --example periodic_cost -- --krylov --n 300 --repeat 1
+//! cargo run --release --example periodic_cost -- --krylov --law lugre --n 30 --repeat 1
 //! ```
 
 use std::f64::consts::PI;
@@ -52,7 +57,9 @@ const USAGE: &str = "periodic_cost: monodromy vs plain period on a cyclic chain
   --repeat R             timing repetitions, minimum reported (default 3)
   --krylov               matrix-free mode (arctangent, Dopri5): Newton-Krylov
                          shooting and Arnoldi multipliers against the full
-                         monodromy (sizes up to 400; full shooting only N <= 60)
+                         monodromy (sizes up to 400; full shooting only N <= 60);
+                         with --law lugre: the same on the LuGre chain with
+                         Rodas4Variational (full shooting at every size)
   --help";
 
 fn min(v: &[f64]) -> f64 {
@@ -361,6 +368,134 @@ fn run_krylov(n: usize, repeat: usize) -> stickslip::Result<String> {
     Ok(line + "}")
 }
 
+/// Matrix-free against full monodromy on the stiff LuGre chain, all with
+/// RODAS4 ([`Rodas4Variational`]: the full monodromy's `3N` columns, or the
+/// one tangent direction of each product, through each step's own
+/// factorisation), rtol 1e-10, shooting tolerance 1e-9 (above the residual's
+/// integration noise, about 2 rtol): one plain period, one full monodromy, the full
+/// shooting, the Newton–Krylov shooting and the Arnoldi multipliers.
+fn run_krylov_lugre(n: usize, repeat: usize) -> stickslip::Result<String> {
+    let law = LuGre::new(Stribeck::new(0.4, 0.3, 0.05, 2.0)?, 1e4, 100.0, 0.0)?;
+    let omega = 0.8;
+    let wave = RampedHalfSine::running_wave(0.5, 0.0, omega, n, 1)?;
+    let params = ChainParams {
+        damping: 0.02,
+        normal_load: 0.3,
+        coupling: 0.1,
+    };
+    let chain = Chain::cyclic(n, law, wave, params)?;
+    let t = 2.0 * PI / omega;
+    let t0 = 0.3;
+    let tol = Tolerances::new(1e-10, 1e-12)?;
+    let rv = || Rodas4Variational::new(Rodas4::new(tol));
+    let warm = solve(
+        &chain,
+        &mut Rodas4::new(Tolerances::new(1e-8, 1e-10)?),
+        &chain.rest_state(),
+        (t0, t0 + 60.0 * t),
+        &SolveOptions::new(Output::Final),
+    )?;
+    let guess = warm.last_state().map(<[f64]>::to_vec).unwrap_or_default();
+    let opts = ShootingOptions::new()
+        .start_time(t0)?
+        .tolerance(1e-9)?
+        .period(t)?;
+    let final_only = SolveOptions::new(Output::Final);
+    let (mut plain, mut full, mut shoot_full, mut shoot_kry, mut arn) =
+        (vec![], vec![], vec![], vec![], vec![]);
+    let (mut products, mut newton, mut newton_full, mut krylov_dim) = (0, 0, 0, 0);
+    let (mut dy, mut dmu, mut lead_mod) = (f64::NAN, f64::NAN, f64::NAN);
+    for r in 0..repeat.max(1) {
+        eprintln!("periodic_cost --krylov --law lugre: N = {n}, repeat {r}");
+        let (s, _) = timed(|| {
+            solve(
+                &chain,
+                &mut Rodas4::new(tol),
+                &guess,
+                (t0, t0 + t),
+                &final_only,
+            )
+            .map_err(stickslip::Error::from)
+        })?;
+        plain.push(s);
+        let (s, _) = timed(|| monodromy(&chain, &mut rv(), t0, &guess, t))?;
+        full.push(s);
+        eprintln!(
+            "  plain {:.3} s; full monodromy {s:.3} s",
+            plain[plain.len() - 1]
+        );
+        let (s, kry) = timed(|| {
+            shoot_krylov(&chain, &mut rv(), &guess, &opts, &KrylovOptions::new())
+                .map_err(stickslip::Error::from)
+        })?;
+        shoot_kry.push(s);
+        eprintln!("  Newton-Krylov {s:.3} s, {} products", kry.products);
+        products = kry.products;
+        newton = kry.iterations;
+        let (s, lead) = timed(|| {
+            leading_multipliers(
+                &chain,
+                &mut rv(),
+                t0,
+                &kry.y0,
+                t,
+                &ArnoldiOptions::new().count(6)?.max_dim(120)?,
+            )
+        })?;
+        arn.push(s);
+        krylov_dim = lead.krylov_dim;
+        lead_mod = lead.multipliers[0].norm();
+        let (s, orbit) =
+            timed(|| shoot(&chain, &mut rv(), &guess, &opts).map_err(stickslip::Error::from))?;
+        shoot_full.push(s);
+        newton_full = orbit.iterations;
+        dy = orbit
+            .y0
+            .iter()
+            .zip(&kry.y0)
+            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+        dmu = lead
+            .multipliers
+            .iter()
+            .map(|m| {
+                orbit
+                    .floquet
+                    .multipliers
+                    .iter()
+                    .map(|e| (m - e).norm())
+                    .fold(f64::INFINITY, f64::min)
+            })
+            .fold(0.0f64, f64::max);
+    }
+    let (p, f, k, a, sf) = (
+        min(&plain),
+        min(&full),
+        min(&shoot_kry),
+        min(&arn),
+        min(&shoot_full),
+    );
+    Ok(format!(
+        "{{\"example\": \"periodic_cost\", \"mode\": \"krylov\", \"law\": \"lugre\", \
+         \"integrator\": \"Rodas4Variational\", \"blades\": {n}, \"state_dim\": {}, \
+         \"plain_s\": {p:.6}, \"full_monodromy_s\": {f:.6}, \"full_monodromy_ratio\": {:.1}, \
+         \"full_shooting_s\": {sf:.6}, \"full_shooting_ratio\": {:.1}, \
+         \"full_newton_iterations\": {newton_full}, \"krylov_shooting_s\": {k:.6}, \
+         \"krylov_shooting_ratio\": {:.1}, \"newton_iterations\": {newton}, \
+         \"products\": {products}, \"arnoldi_s\": {a:.6}, \"arnoldi_ratio\": {:.1}, \
+         \"arnoldi_dim\": {krylov_dim}, \"leading_modulus\": {lead_mod:.9}, \
+         \"krylov_shooting_over_full_shooting\": {:.3}, \
+         \"krylov_orbit_and_arnoldi_over_full_monodromy\": {:.3}, \
+         \"orbit_difference\": {dy:.1e}, \"multiplier_difference\": {dmu:.1e}}}",
+        chain.dim(),
+        f / p,
+        sf / p,
+        k / p,
+        a / p,
+        k / sf,
+        (k + a) / f,
+    ))
+}
+
 fn main() -> ExitCode {
     let mut sizes = vec![6usize, 12, 30];
     let mut repeat = 3usize;
@@ -409,7 +544,9 @@ fn main() -> ExitCode {
         }
     }
     for n in sizes {
-        let result = if krylov {
+        let result = if krylov && lugre {
+            run_krylov_lugre(n, repeat)
+        } else if krylov {
             run_krylov(n, repeat)
         } else if lugre {
             LuGre::new(

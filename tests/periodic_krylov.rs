@@ -12,10 +12,10 @@
 use std::f64::consts::PI;
 
 use nalgebra::{Complex, DMatrix};
-use stickslip::integrate::{solve, Dopri5, Output, SolveOptions, Tolerances};
+use stickslip::integrate::{solve, Dopri5, Output, Rodas4, SolveOptions, Tolerances};
 use stickslip::periodic::{
     leading_multipliers, shoot, shoot_krylov, wavenumber, ArnoldiOptions, KrylovOptions,
-    ShootingOptions, TangentProduct,
+    Rodas4Variational, ShootingOptions, TangentProduct,
 };
 use stickslip::prelude::*;
 use stickslip::system::{ChainParams, OdeJacobian, OdeSystem};
@@ -196,6 +196,103 @@ fn chain30_orbit_and_leading_multipliers_match_full_monodromy() -> Result<()> {
     );
     Ok(())
 }
+
+/// The stiff path: Newton–Krylov shooting and Arnoldi on an `n`-blade LuGre
+/// chain (σ₀ = 10⁴, 3n states; an explicit integrator is held at its
+/// stability limit), every product `M v` one tangent solve through
+/// `Rodas4Variational` (the direction through each RODAS4 step with the
+/// step's factorisation), against the full-monodromy shooting with the same
+/// integrator (3n columns, Schur eigenvalues of the monodromy): orbit and the
+/// `count` leading multipliers to `bound`.
+fn lugre_krylov_with_rodas4_matches_full_monodromy(
+    n: usize,
+    count: usize,
+    bound: f64,
+) -> Result<()> {
+    let law = LuGre::new(Stribeck::new(0.4, 0.3, 0.05, 2.0)?, 1e4, 100.0, 0.0)?;
+    let omega = 0.8;
+    let wave = RampedHalfSine::running_wave(0.5, 0.0, omega, n, 1)?;
+    let params = ChainParams {
+        damping: 0.02,
+        normal_load: 0.3,
+        coupling: 0.1,
+    };
+    let chain = Chain::cyclic(n, law, wave, params)?;
+    assert_eq!(chain.dim(), 3 * n);
+    let t = 2.0 * PI / omega;
+    let t0 = 0.3;
+    let warm = solve(
+        &chain,
+        &mut Rodas4::new(Tolerances::new(1e-8, 1e-10)?),
+        &chain.rest_state(),
+        (t0, t0 + 60.0 * t),
+        &SolveOptions::new(Output::Final),
+    )?;
+    let guess = warm.last_state().map(<[f64]>::to_vec).unwrap_or_default();
+    let tol = Tolerances::new(LUGRE_RTOL, LUGRE_RTOL * 1e-2)?;
+    let rv = || Rodas4Variational::new(Rodas4::new(tol));
+    let opts = ShootingOptions::new()
+        .start_time(t0)?
+        .tolerance(1e-9)?
+        .period(t)?;
+    let full = shoot(&chain, &mut rv(), &guess, &opts)?;
+    let kry = shoot_krylov(&chain, &mut rv(), &guess, &opts, &KrylovOptions::new())?;
+    let dy = full
+        .y0
+        .iter()
+        .zip(&kry.y0)
+        .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+    eprintln!(
+        "LuGre: orbit |Δy|∞ = {dy:e}; Newton {} (full {}), GMRES {:?}, products {}",
+        kry.iterations, full.iterations, kry.linear_iterations, kry.products
+    );
+    assert!(dy < bound, "orbits differ by {dy:e}");
+    let lead = leading_multipliers(
+        &chain,
+        &mut rv(),
+        t0,
+        &kry.y0,
+        t,
+        &ArnoldiOptions::new().count(count)?.max_dim(120)?,
+    )?;
+    let exact = &full.floquet.multipliers;
+    eprintln!(
+        "LuGre Arnoldi: dimension {}, Ritz {:?}; exact leading {:?}",
+        lead.krylov_dim,
+        lead.multipliers,
+        &exact[..count]
+    );
+    let mut worst = 0.0f64;
+    for m in &lead.multipliers {
+        let d = exact
+            .iter()
+            .map(|e| (m - e).norm())
+            .fold(f64::INFINITY, f64::min);
+        worst = worst.max(d);
+    }
+    eprintln!("LuGre: worst Ritz value vs nearest Schur eigenvalue {worst:e}");
+    assert!(worst < bound, "Ritz values {worst:e} from the multipliers");
+    assert!((lead.multipliers[0].norm() - exact[0].norm()).abs() < bound);
+    Ok(())
+}
+
+/// Six blades (18 states), the two leading multipliers.
+#[test]
+fn lugre_chain6_krylov_with_rodas4_matches_full_monodromy() -> Result<()> {
+    lugre_krylov_with_rodas4_matches_full_monodromy(6, 2, 1e-9)
+}
+
+/// The 30-blade chain of the issue (90 states), six leading multipliers. Not
+/// run by default: the Newton–Krylov orbit alone took 789 s (345 products) in
+/// `periodic_cost --krylov --law lugre --n 30` on the loaded 2-core machine.
+#[test]
+#[ignore = "long: about 20 min wall (periodic_cost --krylov --law lugre --n 30)"]
+fn lugre_chain30_krylov_with_rodas4_matches_full_monodromy() -> Result<()> {
+    lugre_krylov_with_rodas4_matches_full_monodromy(30, 6, 1e-9)
+}
+
+/// Tolerance of the LuGre comparison (rtol; atol 100× smaller).
+const LUGRE_RTOL: f64 = 1e-10;
 
 /// Oscillator with a NaN Jacobian: the products are non-finite.
 struct NanJacobian(Duffing);

@@ -3,11 +3,41 @@
 
 use nalgebra::DMatrix;
 
-use super::Variational;
+use super::{ParamFn, Variational};
 use crate::error::{Error, Result};
 use crate::integrate::rosenbrock::{A, ALPHA, C, DENSE, GAMMA_I};
 use crate::integrate::{check_dense, Integrator, Rodas4, Stats, Stepper};
 use crate::system::{BlockTridiagonal, OdeJacobian, OdeSystem};
+
+/// What [`Rodas4Variational`] needs of an augmented system `(y, columns)`:
+/// the base system, its dimension, the number of columns and the parameter
+/// derivative of the last column (if any). Implemented by [`Variational`]
+/// (`n` or `n + 1` columns) and [`super::Tangent`] (one column).
+pub(super) trait Augmented<S: ?Sized>: OdeSystem {
+    /// The base system `y' = F(t, y)`.
+    fn base(&self) -> &S;
+    /// Its dimension `n`.
+    fn state_dim(&self) -> usize;
+    /// Columns carried after the state.
+    fn column_count(&self) -> usize;
+    /// `∂F/∂p` for the last column (`ψ' = J ψ + ∂F/∂p`), if it is one.
+    fn parameter_fn(&self) -> Option<ParamFn<S>>;
+}
+
+impl<S: OdeJacobian + ?Sized> Augmented<S> for Variational<'_, S> {
+    fn base(&self) -> &S {
+        self.sys
+    }
+    fn state_dim(&self) -> usize {
+        self.n
+    }
+    fn column_count(&self) -> usize {
+        self.columns()
+    }
+    fn parameter_fn(&self) -> Option<ParamFn<S>> {
+        self.param
+    }
+}
 
 /// Largest state dimension for which [`Rodas4Variational`] keeps its 14
 /// stage Jacobians as dense matrices (a system without block structure):
@@ -283,8 +313,10 @@ struct Work {
 /// columns in one vectorised loop.
 ///
 /// Use it wherever the periodic functions take an integrator ([`super::shoot`],
-/// [`super::monodromy`], [`super::OrbitFamily`]) for stiff systems (LuGre
-/// chains) that an explicit integrator cannot take. Hybrid systems (mode
+/// [`super::monodromy`], [`super::OrbitFamily`], and the matrix-free
+/// [`super::shoot_krylov`] and [`super::leading_multipliers`] through its
+/// `Integrator<Tangent>`: one column) for stiff systems (LuGre chains) that an
+/// explicit integrator cannot take. Hybrid systems (mode
 /// guards) go through the same driver calls (`retake` onto the switch,
 /// `jump` with the [`Variational`] system's saltation), but that path is not
 /// tested yet.
@@ -425,11 +457,7 @@ impl Rodas4Variational {
         }
     }
 
-    fn check<S: OdeJacobian + ?Sized>(
-        &self,
-        what: &'static str,
-        var: &Variational<'_, S>,
-    ) -> Result<()> {
+    fn check<V: OdeSystem + ?Sized>(&self, what: &'static str, var: &V) -> Result<()> {
         if !self.ready {
             return Err(Error::NotInitialised { what });
         }
@@ -446,11 +474,12 @@ impl Rodas4Variational {
 
 impl Work {
     /// Buffers for `var`; decides block or dense storage from the system at `(t0, y0)`.
-    fn new<S: OdeJacobian + ?Sized>(var: &Variational<'_, S>, t0: f64, y0: &[f64]) -> Result<Self> {
-        let n = var.n;
-        let block = BlockTridiagonal::with_structure(var.sys.jacobian_structure())
+    fn new<S: OdeJacobian + ?Sized, V: Augmented<S>>(var: &V, t0: f64, y0: &[f64]) -> Result<Self> {
+        let n = var.state_dim();
+        let sys = var.base();
+        let block = BlockTridiagonal::with_structure(sys.jacobian_structure())
             .filter(|b| b.dim() == n)
-            .and_then(|mut b| var.sys.block_jacobian(t0, y0, &mut b).then_some(b));
+            .and_then(|mut b| sys.block_jacobian(t0, y0, &mut b).then_some(b));
         let proto = match block {
             Some(b) => Op::Block(b),
             None => {
@@ -463,14 +492,14 @@ impl Work {
                 Op::Dense(DMatrix::zeros(n, n))
             }
         };
-        let cols = var.columns();
+        let cols = var.column_count();
         Ok(Self {
             a: vec![proto.clone(); 6],
             b: vec![proto.clone(); 6],
             b_used: [false; 6],
             jt: Some(proto.clone()),
             tmp: Some(proto),
-            g: std::array::from_fn(|_| vec![0.0; if var.param.is_some() { n } else { 0 }]),
+            g: std::array::from_fn(|_| vec![0.0; if var.parameter_fn().is_some() { n } else { 0 }]),
             fp0: vec![0.0; n],
             fp1: vec![0.0; n],
             kk: std::array::from_fn(|_| vec![0.0; n * CHUNK]),
@@ -485,17 +514,25 @@ impl Work {
 
     /// Propagates the columns of `z_prev` through the last accepted step of
     /// `rodas` into `z`.
-    fn propagate<S: OdeJacobian + ?Sized>(
+    fn propagate<S: OdeJacobian + ?Sized, V: Augmented<S>>(
         &mut self,
         rodas: &Rodas4,
-        var: &Variational<'_, S>,
+        var: &V,
         coupling: bool,
         weighting: ColumnWeighting,
         z_prev: &[f64],
         z: &mut [f64],
     ) -> Result<f64> {
-        let sys = var.sys;
-        let n = var.n;
+        let sys = var.base();
+        let n = var.state_dim();
+        let param_fn = var.parameter_fn();
+        if param_fn.is_none() && z_prev[n..].iter().all(|&v| v == 0.0) {
+            // homogeneous columns from zero stay zero (a residual evaluation
+            // of the matrix-free methods): no stage Jacobians
+            z[n..].fill(0.0);
+            self.cont.iter_mut().for_each(|c| c.fill(0.0));
+            return Ok(0.0);
+        }
         let (t0, h, y0, k, delta) = rodas.last_step();
         let (jt, tmp) = match (&mut self.jt, &mut self.tmp) {
             (Some(a), Some(b)) => (a, b),
@@ -514,7 +551,7 @@ impl Work {
                 }
             }
             self.a[s].eval(sys, t0 + ALPHA[s] * h, &self.ytmp)?;
-            if let Some(f) = var.param {
+            if let Some(f) = param_fn {
                 f(sys, t0 + ALPHA[s] * h, &self.ytmp, &mut self.g[s]);
             }
         }
@@ -524,14 +561,14 @@ impl Work {
             let (a0, _) = self.a.split_at(1);
             let j0 = &a0[0];
             let have_dt = delta.is_finite() && delta > 0.0;
-            if let Some(f) = var.param {
+            if let Some(f) = param_fn {
                 f(sys, t0, y0, &mut self.fp0);
             }
             if have_dt {
                 tmp.eval(sys, t0 + delta, y0)?;
                 jt.set_scaled_diff(tmp, j0, 1.0 / delta);
                 self.jacobians += 1;
-                if let Some(f) = var.param {
+                if let Some(f) = param_fn {
                     f(sys, t0 + delta, y0, &mut self.fp1);
                     for (gs, &gamma) in self.g.iter_mut().zip(&GAMMA_I) {
                         let c = h * gamma / delta;
@@ -556,7 +593,7 @@ impl Work {
                     self.jacobians += 1;
                     self.b[s].set_scaled_diff(tmp, j0, 1.0 / eps);
                     used = true;
-                    if let Some(f) = var.param {
+                    if let Some(f) = param_fn {
                         f(sys, t0, &self.ytmp, &mut self.fp1);
                         for ((g, a), b) in self.g[s].iter_mut().zip(&self.fp1).zip(&self.fp0) {
                             *g += (a - b) / eps;
@@ -579,13 +616,13 @@ impl Work {
         }
         // the columns, CHUNK (then 4, 2, 1) at a time, interleaved: six
         // stages each, solved together with the step's factors
-        let cols = var.columns();
+        let cols = var.column_count();
         let step = ChunkStep {
             n,
             inv_h: 1.0 / h,
             tol: rodas.error_control(),
             weighting,
-            param_col: var.param.map(|_| cols - 1),
+            param_col: param_fn.map(|_| cols - 1),
         };
         let mut err_sum = 0.0;
         let mut c0 = 0;
@@ -722,10 +759,14 @@ impl Work {
     }
 }
 
-impl<'a, S: OdeJacobian + ?Sized> Integrator<Variational<'a, S>> for Rodas4Variational {
-    fn init(&mut self, var: &Variational<'a, S>, t0: f64, z0: &[f64], t_stop: f64) -> Result<()> {
+impl Rodas4Variational {
+    fn init_augmented<S, V>(&mut self, var: &V, t0: f64, z0: &[f64], t_stop: f64) -> Result<()>
+    where
+        S: OdeJacobian + ?Sized,
+        V: Augmented<S>,
+    {
         self.ready = false;
-        let n = var.n;
+        let n = var.state_dim();
         if z0.len() != var.dim() {
             return Err(Error::DimensionMismatch {
                 what: "initial state",
@@ -740,7 +781,7 @@ impl<'a, S: OdeJacobian + ?Sized> Integrator<Variational<'a, S>> for Rodas4Varia
                 reason: "every component must be finite",
             });
         }
-        Integrator::<S>::init(&mut self.rodas, var.sys, t0, &z0[..n], t_stop)?;
+        Integrator::<S>::init(&mut self.rodas, var.base(), t0, &z0[..n], t_stop)?;
         self.work = Work::new(var, t0, &z0[..n])?;
         self.z = z0.to_vec();
         self.z_prev = z0.to_vec();
@@ -749,10 +790,14 @@ impl<'a, S: OdeJacobian + ?Sized> Integrator<Variational<'a, S>> for Rodas4Varia
         Ok(())
     }
 
-    fn step(&mut self, var: &Variational<'a, S>) -> Result<()> {
+    fn step_augmented<S, V>(&mut self, var: &V) -> Result<()>
+    where
+        S: OdeJacobian + ?Sized,
+        V: Augmented<S>,
+    {
         self.check("step", var)?;
         let before = Stepper::stats(&self.rodas).accepted;
-        Integrator::<S>::step(&mut self.rodas, var.sys)?;
+        Integrator::<S>::step(&mut self.rodas, var.base())?;
         if Stepper::stats(&self.rodas).accepted != before {
             self.z_prev.copy_from_slice(&self.z);
             // the columns' own error test: a step too long for them is
@@ -782,18 +827,22 @@ impl<'a, S: OdeJacobian + ?Sized> Integrator<Variational<'a, S>> for Rodas4Varia
                     break;
                 }
                 let fac = (0.9 * err.powf(-0.25)).clamp(0.2, 0.9);
-                Integrator::<S>::retake(&mut self.rodas, var.sys, tp + fac * (tn - tp))?;
+                Integrator::<S>::retake(&mut self.rodas, var.base(), tp + fac * (tn - tp))?;
                 self.retakes += 1;
             }
         }
-        let n = var.n;
+        let n = var.state_dim();
         self.z[..n].copy_from_slice(self.rodas.state());
         Ok(())
     }
 
-    fn retake(&mut self, var: &Variational<'a, S>, t_end: f64) -> Result<()> {
+    fn retake_augmented<S, V>(&mut self, var: &V, t_end: f64) -> Result<()>
+    where
+        S: OdeJacobian + ?Sized,
+        V: Augmented<S>,
+    {
         self.check("retake", var)?;
-        Integrator::<S>::retake(&mut self.rodas, var.sys, t_end)?;
+        Integrator::<S>::retake(&mut self.rodas, var.base(), t_end)?;
         // a retake shortens the step: no error test (as for the state)
         self.work.propagate(
             &self.rodas,
@@ -803,12 +852,16 @@ impl<'a, S: OdeJacobian + ?Sized> Integrator<Variational<'a, S>> for Rodas4Varia
             &self.z_prev,
             &mut self.z,
         )?;
-        let n = var.n;
+        let n = var.state_dim();
         self.z[..n].copy_from_slice(self.rodas.state());
         Ok(())
     }
 
-    fn jump(&mut self, var: &Variational<'a, S>, z: &[f64]) -> Result<()> {
+    fn jump_augmented<S, V>(&mut self, var: &V, z: &[f64]) -> Result<()>
+    where
+        S: OdeJacobian + ?Sized,
+        V: Augmented<S>,
+    {
         self.check("jump", var)?;
         if z.len() != self.z.len() {
             return Err(Error::DimensionMismatch {
@@ -817,9 +870,53 @@ impl<'a, S: OdeJacobian + ?Sized> Integrator<Variational<'a, S>> for Rodas4Varia
                 found: z.len(),
             });
         }
-        Integrator::<S>::jump(&mut self.rodas, var.sys, &z[..var.n])?;
+        Integrator::<S>::jump(&mut self.rodas, var.base(), &z[..var.state_dim()])?;
         self.z.copy_from_slice(z);
         Ok(())
+    }
+}
+
+impl<'a, S: OdeJacobian + ?Sized> Integrator<Variational<'a, S>> for Rodas4Variational {
+    fn init(&mut self, var: &Variational<'a, S>, t0: f64, z0: &[f64], t_stop: f64) -> Result<()> {
+        self.init_augmented(var, t0, z0, t_stop)
+    }
+    fn step(&mut self, var: &Variational<'a, S>) -> Result<()> {
+        self.step_augmented(var)
+    }
+    fn retake(&mut self, var: &Variational<'a, S>, t_end: f64) -> Result<()> {
+        self.retake_augmented(var, t_end)
+    }
+    fn jump(&mut self, var: &Variational<'a, S>, z: &[f64]) -> Result<()> {
+        self.jump_augmented(var, z)
+    }
+}
+
+/// The one-column tangent system of the matrix-free methods
+/// ([`super::shoot_krylov`], [`super::leading_multipliers`]): the direction
+/// `w` goes through each RODAS4 step with the step's factorisation, exactly
+/// as a column of [`Variational`] (the stage Jacobians and coupling terms
+/// `B_s`, order 4, the columns' error test). The tangent's
+/// [`super::TangentProduct`] is not used: the stages multiply by the
+/// analytic Jacobian. A residual evaluation (`w = 0`) costs a plain RODAS4
+/// integration (no stage Jacobians).
+impl<'a, S: OdeJacobian + ?Sized> Integrator<super::Tangent<'a, S>> for Rodas4Variational {
+    fn init(
+        &mut self,
+        tan: &super::Tangent<'a, S>,
+        t0: f64,
+        z0: &[f64],
+        t_stop: f64,
+    ) -> Result<()> {
+        self.init_augmented(tan, t0, z0, t_stop)
+    }
+    fn step(&mut self, tan: &super::Tangent<'a, S>) -> Result<()> {
+        self.step_augmented(tan)
+    }
+    fn retake(&mut self, tan: &super::Tangent<'a, S>, t_end: f64) -> Result<()> {
+        self.retake_augmented(tan, t_end)
+    }
+    fn jump(&mut self, tan: &super::Tangent<'a, S>, z: &[f64]) -> Result<()> {
+        self.jump_augmented(tan, z)
     }
 }
 

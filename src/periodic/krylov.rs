@@ -34,9 +34,18 @@
 //! pairs all have a residual below the tolerance (or the Krylov space is
 //! invariant).
 //!
-//! Smooth systems only (no mode guards). For products by another method (a
-//! finite difference of the flow with a stiff integrator), [`arnoldi`] takes
-//! any closure `v ↦ M v`.
+//! **Stiff systems** (LuGre chains): [`super::Rodas4Variational`] is also an
+//! integrator of [`Tangent`], so `shoot_krylov(&chain, &mut
+//! Rodas4Variational::new(rodas), …)` integrates every direction `w` through
+//! each RODAS4 step with the step's own factorisation `I/(hγ) − J` — the
+//! directional derivative of the implicit step (its stage Jacobians and
+//! coupling terms, order 4, and the columns' error test on `w`), not an
+//! explicit integration held at the stability limit. A residual evaluation
+//! (`w = 0`) costs one plain RODAS4 period. `tests/periodic_krylov.rs` checks
+//! it on the 30-blade LuGre chain against the full-monodromy shooting.
+//!
+//! Smooth systems only (no mode guards). For products by another method,
+//! [`arnoldi`] takes any closure `v ↦ M v`.
 
 use std::cell::RefCell;
 use std::fmt;
@@ -135,6 +144,21 @@ impl<'a, S: OdeJacobian + ?Sized> Tangent<'a, S> {
     /// Sets how `J w` is formed (default [`TangentProduct::Jacobian`]).
     pub fn with_product(self, product: TangentProduct) -> Self {
         Self { product, ..self }
+    }
+}
+
+impl<S: OdeJacobian + ?Sized> super::implicit::Augmented<S> for Tangent<'_, S> {
+    fn base(&self) -> &S {
+        self.sys
+    }
+    fn state_dim(&self) -> usize {
+        self.n
+    }
+    fn column_count(&self) -> usize {
+        1
+    }
+    fn parameter_fn(&self) -> Option<super::ParamFn<S>> {
+        None
     }
 }
 
