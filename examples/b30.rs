@@ -27,13 +27,26 @@
 //! (Steinebach 2023) for tight tolerances. `ros34pw2` is the Rosenbrock-W method that
 //! reuses its Jacobian and block factorisation (`--jac-age A`: at most A steps
 //! per Jacobian; `--h-ratio Q`: proposed increases below Q keep `h`).
+//!
+//! `--jacobian blocks` hides the chain form of the Jacobian
+//! (`OdeJacobian::chain_jacobian`) from the integrators, so that they build
+//! the block store and condense it after a pattern check (the path before the
+//! chain form, for before/after ratios in one build); the default `chain`
+//! condenses straight from the chain form. Same steps, same bits.
+//!
+//! `--reversals` (with `--integrator rodas4|rodas5p`, any `--n`) steps the
+//! chain one accepted step at a time and counts, per step, the contacts
+//! whose relative velocity changes sign over it (velocity reversals): the
+//! share of steps and of rejections that contain a reversal somewhere in the
+//! chain, and the mean step size with and without one (docs/performance.md,
+//! N-scaling: why one global step follows the reversals).
 
 use std::process::ExitCode;
 use std::time::Instant;
 
 use stickslip::integrate::{JacobianReuse, LinearSolver, Rodas5p, Ros34pw2, Stats};
 use stickslip::prelude::*;
-use stickslip::system::{Chain, ChainParams, CyclicChain};
+use stickslip::system::{BlockTridiagonal, Chain, ChainParams, CyclicChain, JacobianStructure};
 
 /// Command line of the example.
 #[derive(Debug, Clone)]
@@ -50,6 +63,10 @@ struct Args {
     mechanical: bool,
     /// `ros34pw2`: Jacobian reuse policy (`--jac-age`, `--h-ratio`).
     reuse: JacobianReuse,
+    /// `--jacobian blocks`: hide the chain form (the block store path).
+    blocks_only: bool,
+    /// `--reversals`: count the velocity reversals per step.
+    reversals: bool,
 }
 
 const USAGE: &str = "b30: the B30 benchmark (cyclic LuGre chain) as one JSON line
@@ -57,6 +74,8 @@ const USAGE: &str = "b30: the B30 benchmark (cyclic LuGre chain) as one JSON lin
 usage: b30 [--integrator rodas4|rodas4-dense|rodas5p|ros34pw2|dopri5] [--rtol R] [--atol A]
            [--n N] [--t-end T] [--omega W] [--repeat K] [--no-state] [--mechanical]
            [--jac-age A] [--h-ratio Q]   (ros34pw2: Jacobian reuse policy)
+           [--jacobian chain|blocks]     (blocks: the block store path, for comparisons)
+           [--reversals]                 (velocity reversals per step; rodas4|rodas5p)
        b30 --sweep K [--t-end T]      (feature `parallel`: K runs, 1 thread vs all)
 
 defaults: rodas4, rtol 1e-6, atol 1e-9, N 30, T 200, omega 1, K 1";
@@ -74,6 +93,8 @@ fn parse() -> Result<Option<Args>, String> {
         sweep: 0,
         mechanical: false,
         reuse: JacobianReuse::default(),
+        blocks_only: false,
+        reversals: false,
     };
     let mut it = std::env::args().skip(1);
     while let Some(flag) = it.next() {
@@ -95,9 +116,17 @@ fn parse() -> Result<Option<Args>, String> {
             "--repeat" => a.repeat = num::<usize>("--repeat", value("--repeat")?)?.max(1),
             "--no-state" => a.state = false,
             "--mechanical" => a.mechanical = true,
+            "--reversals" => a.reversals = true,
             "--sweep" => a.sweep = num("--sweep", value("--sweep")?)?,
             "--jac-age" => a.reuse.max_age = num("--jac-age", value("--jac-age")?)?,
             "--h-ratio" => a.reuse.h_ratio = num("--h-ratio", value("--h-ratio")?)?,
+            "--jacobian" => {
+                a.blocks_only = match value("--jacobian")?.as_str() {
+                    "chain" => false,
+                    "blocks" => true,
+                    other => return Err(format!("--jacobian: 'chain' or 'blocks', not '{other}'")),
+                }
+            }
             other => return Err(format!("unknown argument '{other}'\n\n{USAGE}")),
         }
     }
@@ -214,11 +243,18 @@ fn main() -> ExitCode {
             let chain = CyclicChain::<30, _, _>::uniform(law, wave, params)?;
             return compare_mechanical(&chain, &a);
         }
-        if a.n == 30 {
+        if a.reversals {
+            return reversals(&Chain::cyclic(a.n, law, wave, params)?, &a);
+        }
+        match (a.n == 30, a.blocks_only) {
             // the compile-time size of the issue's case
-            run_all(&CyclicChain::<30, _, _>::uniform(law, wave, params)?, &a)
-        } else {
-            run_all(&Chain::cyclic(a.n, law, wave, params)?, &a)
+            (true, false) => run_all(&CyclicChain::<30, _, _>::uniform(law, wave, params)?, &a),
+            (true, true) => run_all(
+                &BlocksOnly(CyclicChain::<30, _, _>::uniform(law, wave, params)?),
+                &a,
+            ),
+            (false, false) => run_all(&Chain::cyclic(a.n, law, wave, params)?, &a),
+            (false, true) => run_all(&BlocksOnly(Chain::cyclic(a.n, law, wave, params)?), &a),
         }
     })();
     match result {
@@ -230,6 +266,128 @@ fn main() -> ExitCode {
             eprintln!("error: {e}");
             ExitCode::FAILURE
         }
+    }
+}
+
+/// `--reversals`: one accepted step at a time; per step the contacts whose
+/// relative velocity changes sign between its two ends.
+fn reversals<S: OdeJacobian + FrictionSystem>(sys: &S, a: &Args) -> stickslip::Result<String> {
+    let tol = Tolerances::new(a.rtol, a.atol)?;
+    let y0 = sys.rest_state();
+    match a.integrator.as_str() {
+        "rodas4" => count_reversals(sys, &mut Rodas4::new(tol), &y0, a),
+        "rodas5p" => count_reversals(sys, &mut Rodas5p::new(tol), &y0, a),
+        _ => Err(stickslip::Error::Unsupported {
+            what: "integrator of --reversals",
+            reason: "use rodas4 or rodas5p",
+        }),
+    }
+}
+
+fn count_reversals<S: OdeJacobian + FrictionSystem, I: Integrator<S>>(
+    sys: &S,
+    it: &mut I,
+    y0: &[f64],
+    a: &Args,
+) -> stickslip::Result<String> {
+    let m = sys.contacts();
+    it.init(sys, 0.0, y0, a.t_end)?;
+    let mut vrel: Vec<f64> = (0..m).map(|j| sys.relative_velocity(j, y0)).collect();
+    // steps with / without a reversal: count, rejections before them, Σ h
+    let (mut with, mut without) = ([0usize; 2], [0usize; 2]);
+    let (mut h_with, mut h_without) = (0.0, 0.0);
+    let (mut total, mut most) = (0usize, 0usize);
+    let mut rejected = 0;
+    while it.t() < a.t_end {
+        let t0 = it.t();
+        it.step(sys)?;
+        let h = it.t() - t0;
+        let rej = it.stats().rejected - rejected;
+        rejected = it.stats().rejected;
+        let y = it.state();
+        let mut k = 0;
+        for (j, v) in vrel.iter_mut().enumerate() {
+            let w = sys.relative_velocity(j, y);
+            // a sign change (a contact at rest on one end counts as none)
+            if *v * w < 0.0 {
+                k += 1;
+            }
+            *v = w;
+        }
+        total += k;
+        most = most.max(k);
+        if k > 0 {
+            with[0] += 1;
+            with[1] += rej;
+            h_with += h;
+        } else {
+            without[0] += 1;
+            without[1] += rej;
+            h_without += h;
+        }
+    }
+    let s = it.stats();
+    let steps = (with[0] + without[0]).max(1) as f64;
+    Ok(format!(
+        "{{\"case\":\"B30-reversals\",\"integrator\":\"{}\",\"n\":{},\"rtol\":{:e},\"atol\":{:e},\
+         \"t_end\":{},\"accepted\":{},\"rejected\":{},\"steps_with_reversal\":{},\
+         \"rejected_before_steps_with_reversal\":{},\"steps_without\":{},\
+         \"rejected_before_steps_without\":{},\"share_of_steps_with_reversal\":{:.4},\
+         \"share_of_time_in_steps_with_reversal\":{:.4},\"mean_h_with\":{:.4e},\
+         \"mean_h_without\":{:.4e},\"reversals\":{},\"reversals_per_unit_time_per_contact\":{:.4},\
+         \"most_reversals_in_one_step\":{}}}",
+        a.integrator,
+        a.n,
+        a.rtol,
+        a.atol,
+        a.t_end,
+        s.accepted,
+        s.rejected,
+        with[0],
+        with[1],
+        without[0],
+        without[1],
+        with[0] as f64 / steps,
+        h_with / a.t_end,
+        h_with / with[0].max(1) as f64,
+        h_without / without[0].max(1) as f64,
+        total,
+        total as f64 / a.t_end / m as f64,
+        most
+    ))
+}
+
+/// A system with its chain form hidden (`--jacobian blocks`): everything
+/// else forwarded, `chain_jacobian` left at the default (`false`).
+struct BlocksOnly<S>(S);
+
+impl<S: OdeJacobian> OdeSystem for BlocksOnly<S> {
+    fn dim(&self) -> usize {
+        self.0.dim()
+    }
+    fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
+        self.0.rhs(t, y, dy)
+    }
+    fn rest_state(&self) -> Vec<f64> {
+        self.0.rest_state()
+    }
+    fn next_kink(&self, t: f64) -> Option<f64> {
+        self.0.next_kink(t)
+    }
+    fn period(&self) -> Option<f64> {
+        self.0.period()
+    }
+}
+
+impl<S: OdeJacobian> OdeJacobian for BlocksOnly<S> {
+    fn jacobian(&self, t: f64, y: &[f64], jac: &mut nalgebra::DMatrix<f64>) {
+        self.0.jacobian(t, y, jac)
+    }
+    fn jacobian_structure(&self) -> JacobianStructure {
+        self.0.jacobian_structure()
+    }
+    fn block_jacobian(&self, t: f64, y: &[f64], jac: &mut BlockTridiagonal) -> bool {
+        self.0.block_jacobian(t, y, jac)
     }
 }
 

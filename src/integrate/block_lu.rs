@@ -24,7 +24,7 @@
 
 use super::condensed::Condensed;
 use crate::error::{Error, Result};
-use crate::system::{BlockTridiagonal, JacobianStructure};
+use crate::system::{BlockTridiagonal, ChainJacobian, JacobianStructure};
 
 /// Largest admissible growth `max |Schur complement| / max |M|` of the block
 /// elimination before it is declared unreliable.
@@ -65,6 +65,26 @@ pub struct BlockTridiagonalLu {
     condense: bool,
     /// Whether the last successful factorisation is the condensed one.
     condensed_active: bool,
+    /// How [`Self::solve_interleaved`] solves with condensed factors.
+    interleaved: InterleavedSolve,
+    /// Whether `inner` holds block factors of the same matrix as well as
+    /// the condensed ones (`InterleavedSolve::BlockFactors`).
+    block_too: bool,
+}
+
+/// How [`BlockTridiagonalLu::solve_interleaved`] treats right-hand sides
+/// when the last factorisation is the velocity-condensed one (the variational
+/// columns of `periodic::Rodas4Variational`; the single solves of the state
+/// always use the condensed factors).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub(crate) enum InterleavedSolve {
+    /// All `W` right-hand sides through the condensed factors at once.
+    #[default]
+    Condensed,
+    /// One right-hand side at a time through the condensed factors.
+    CondensedOneByOne,
+    /// Through block factors of the same matrix, factored as well.
+    BlockFactors,
 }
 
 #[derive(Debug, Clone)]
@@ -138,6 +158,8 @@ impl BlockTridiagonalLu {
             condensed: Condensed::new(block, blocks, cyclic),
             condense: true,
             condensed_active: false,
+            interleaved: InterleavedSolve::default(),
+            block_too: false,
         })
     }
 
@@ -183,6 +205,14 @@ impl BlockTridiagonalLu {
         self.condense = allow;
     }
 
+    /// Chooses how [`Self::solve_interleaved`] solves with condensed factors
+    /// (for comparisons; [`InterleavedSolve::BlockFactors`] makes every
+    /// [`Self::factor_shifted`] of a condensed matrix factor the block
+    /// elimination too).
+    pub(crate) fn set_interleaved_solve(&mut self, how: InterleavedSolve) {
+        self.interleaved = how;
+    }
+
     /// Whether the last successful [`Self::factor_shifted`] used the velocity
     /// condensation (see [`Self::set_condensation`]).
     pub fn is_condensed(&self) -> bool {
@@ -215,16 +245,79 @@ impl BlockTridiagonalLu {
             });
         }
         self.condensed_active = false;
+        self.block_too = false;
         if self.condense {
             if let Some(c) = self.condensed.as_mut() {
                 if c.factor(shift, a) {
                     self.condensed_active = true;
+                    if self.interleaved == InterleavedSolve::BlockFactors {
+                        // a failed block elimination leaves the condensed
+                        // factors for every solve
+                        self.block_too = dispatch!(&mut self.inner, c => c.factor(shift, a));
+                    }
                     return Ok(());
                 }
             }
         }
         let ok = dispatch!(&mut self.inner, c => c.factor(shift, a));
         if ok {
+            Ok(())
+        } else {
+            Err(Error::SingularMatrix {
+                t: f64::NAN,
+                h: f64::NAN,
+            })
+        }
+    }
+
+    /// Factors `σ I − J` (`σ = shift`) by the velocity condensation straight
+    /// from the chain form `J` ([`ChainJacobian`]: no block store, no pattern
+    /// check). Bit-identical to [`Self::factor_shifted`] of the block store
+    /// that [`ChainJacobian::write_blocks`] writes, whenever that one
+    /// condenses.
+    ///
+    /// Fails (factors unusable until the next successful call) with
+    /// [`Error::DimensionMismatch`] if `J` has another structure,
+    /// [`Error::Unsupported`] if the condensation is forbidden
+    /// ([`Self::set_condensation`]), and [`Error::SingularMatrix`] if a pivot
+    /// is zero or not finite or the pivots grow beyond [`GROWTH_LIMIT`]; the
+    /// block elimination of [`Self::factor_shifted`] on
+    /// [`ChainJacobian::write_blocks`] may then still succeed.
+    ///
+    /// ```
+    /// use stickslip::integrate::BlockTridiagonalLu;
+    /// use stickslip::system::ChainJacobian;
+    /// // ẋ_i = v_i, v̇_i = −x_i − (2 v_i − v_{i−1} − v_{i+1}), 4 bodies, cyclic
+    /// let mut j = ChainJacobian::new(2, 4, true)?;
+    /// for r in j.rows_mut() {
+    ///     (r.x_v, r.v_x, r.v_v, r.v_vn, r.v_vp) = (1.0, -1.0, -2.0, 1.0, 1.0);
+    /// }
+    /// let mut lu = BlockTridiagonalLu::new(j.structure())?;
+    /// lu.factor_chain_shifted(1.0, &j)?;
+    /// // (I − J)·(1, 0, 1, 0, …) = (1, 1, 1, 1, …)
+    /// let mut x = vec![1.0; 8];
+    /// lu.solve(&mut x)?;
+    /// assert!(x.chunks(2).all(|p| (p[0] - 1.0).abs() < 1e-15 && p[1].abs() < 1e-15));
+    /// # Ok::<(), stickslip::Error>(())
+    /// ```
+    pub fn factor_chain_shifted(&mut self, shift: f64, a: &ChainJacobian) -> Result<()> {
+        self.condensed_active = false;
+        if a.structure() != self.structure() {
+            return Err(Error::DimensionMismatch {
+                what: "chain Jacobian (states × bodies)",
+                expected: self.structure().dim().unwrap_or(0),
+                found: a.structure().dim().unwrap_or(0),
+            });
+        }
+        let allow = self.condense;
+        let Some(c) = self.condensed.as_mut().filter(|_| allow) else {
+            return Err(Error::Unsupported {
+                what: "the chain-form factorisation with the condensation forbidden",
+                reason: "factor the block store with factor_shifted",
+            });
+        };
+        if c.factor_chain(shift, a) {
+            self.condensed_active = true;
             Ok(())
         } else {
             Err(Error::SingularMatrix {
@@ -264,10 +357,24 @@ impl BlockTridiagonalLu {
     /// same coefficient, so they vectorise; each result is bit-identical to
     /// [`Self::solve_in_place`] of that right-hand side (same operations in
     /// the same order). When the last factorisation is the velocity-condensed
-    /// one, the right-hand sides go one at a time through `scratch` (length
-    /// the dimension) and the condensed solve.
+    /// one, the right-hand sides go through the condensed factors, interleaved
+    /// as well (default), or one at a time through `scratch` (length the
+    /// dimension), or through block factors kept as well
+    /// ([`Self::set_interleaved_solve`]; then not bit-identical to
+    /// [`Self::solve_in_place`], which uses the condensed factors).
     pub(crate) fn solve_interleaved<const W: usize>(&self, x: &mut [f64], scratch: &mut [f64]) {
         if let (Some(c), true) = (&self.condensed, self.condensed_active) {
+            match self.interleaved {
+                InterleavedSolve::Condensed => {
+                    c.solve_interleaved::<W>(x);
+                    return;
+                }
+                InterleavedSolve::BlockFactors if self.block_too => {
+                    dispatch!(&self.inner, c => c.solve_interleaved::<W>(x));
+                    return;
+                }
+                _ => {}
+            }
             for k in 0..W {
                 for (r, s) in scratch.iter_mut().enumerate() {
                     *s = x[r * W + k];
@@ -751,26 +858,34 @@ mod tests {
         }
     }
 
-    /// Eight random right-hand sides solved interleaved equal, bit for bit,
-    /// the same right-hand sides solved one at a time.
-    fn assert_interleaved_equals_single_solves(lu: &BlockTridiagonalLu, dim: usize, seed: u64) {
+    /// `W` random right-hand sides solved interleaved equal, bit for bit,
+    /// the same right-hand sides solved one at a time; returns the columns
+    /// (right-hand sides, solutions).
+    fn assert_interleaved_equals_single_solves<const W: usize>(
+        lu: &BlockTridiagonalLu,
+        dim: usize,
+        seed: u64,
+    ) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
         let mut seed = seed;
-        let cols: Vec<Vec<f64>> = (0..8)
+        let cols: Vec<Vec<f64>> = (0..W)
             .map(|_| (0..dim).map(|_| lcg(&mut seed)).collect())
             .collect();
-        let mut x = vec![0.0; 8 * dim];
+        let mut x = vec![0.0; W * dim];
         for (c, col) in cols.iter().enumerate() {
             for (r, v) in col.iter().enumerate() {
-                x[r * 8 + c] = *v;
+                x[r * W + c] = *v;
             }
         }
-        lu.solve_interleaved::<8>(&mut x, &mut vec![0.0; dim]);
+        lu.solve_interleaved::<W>(&mut x, &mut vec![0.0; dim]);
+        let mut sols = Vec::new();
         for (c, col) in cols.iter().enumerate() {
             let mut one = col.clone();
             lu.solve(&mut one).expect("length");
-            let got: Vec<f64> = (0..dim).map(|r| x[r * 8 + c]).collect();
-            assert_eq!(one, got, "{:?}, column {c}", lu.structure());
+            let got: Vec<f64> = (0..dim).map(|r| x[r * W + c]).collect();
+            assert_eq!(one, got, "{:?}, W {W}, column {c}", lu.structure());
+            sols.push(got);
         }
+        (cols, sols)
     }
 
     #[test]
@@ -781,7 +896,7 @@ mod tests {
                 let mut lu = BlockTridiagonalLu::new(a.structure()).expect("structure");
                 lu.factor_shifted(6.0, &a).expect("regular");
                 let dim = b * n;
-                assert_interleaved_equals_single_solves(&lu, dim, 5);
+                assert_interleaved_equals_single_solves::<8>(&lu, dim, 5);
             }
         }
     }
@@ -870,6 +985,107 @@ mod tests {
         }
     }
 
+    /// A random chain-form Jacobian: every one of the 13 entries per body
+    /// random, also those of neighbours an open chain does not have (which
+    /// both paths must ignore).
+    fn random_chain_form(b: usize, n: usize, cyclic: bool, seed: u64) -> ChainJacobian {
+        let mut s = seed;
+        let mut j = ChainJacobian::new(b, n, cyclic).expect("size");
+        for r in j.rows_mut() {
+            let mut e = || lcg(&mut s);
+            *r = crate::system::ChainRow {
+                x_x: e(),
+                x_v: e(),
+                v_x: e(),
+                v_v: e(),
+                v_z: e(),
+                v_xn: e(),
+                v_vn: e(),
+                v_xp: e(),
+                v_vp: e(),
+                v_zp: e(),
+                z_v: e(),
+                z_z: e(),
+                z_vn: e(),
+            };
+            if b == 2 {
+                (r.v_z, r.v_zp, r.z_v, r.z_z, r.z_vn) = (0.0, 0.0, 0.0, 0.0, 0.0);
+            }
+        }
+        j
+    }
+
+    #[test]
+    fn chain_form_factors_equal_the_block_path_bit_for_bit_and_match_dense_lu() {
+        // the current path (block store, pattern check, condensation) and the
+        // dense LU with partial pivoting as the two oracles
+        for b in [2, 3] {
+            for n in [1, 2, 3, 4, 7, 30] {
+                for cyclic in [false, true] {
+                    if cyclic && n < 3 {
+                        continue;
+                    }
+                    let j = random_chain_form(b, n, cyclic, 11 + (b * 100 + n) as u64);
+                    let mut a = BlockTridiagonal::with_structure(j.structure()).expect("blocks");
+                    j.write_blocks(&mut a).expect("structure");
+                    let mut via_blocks = BlockTridiagonalLu::new(a.structure()).expect("structure");
+                    via_blocks.factor_shifted(6.0, &a).expect("regular");
+                    assert!(via_blocks.is_condensed(), "b {b} n {n} cyclic {cyclic}");
+                    let mut direct = BlockTridiagonalLu::new(j.structure()).expect("structure");
+                    direct.factor_chain_shifted(6.0, &j).expect("regular");
+                    assert!(direct.is_condensed());
+                    let mut s = 23u64;
+                    let rhs: Vec<f64> = (0..a.dim()).map(|_| lcg(&mut s)).collect();
+                    let (mut x, mut y) = (rhs.clone(), rhs.clone());
+                    direct.solve(&mut x).expect("length");
+                    via_blocks.solve(&mut y).expect("length");
+                    assert_eq!(x, y, "b {b} n {n} cyclic {cyclic}: not bit-identical");
+                    let d = dense_solve(&a, 6.0, &rhs);
+                    for i in 0..a.dim() {
+                        assert!(
+                            (x[i] - d[i]).abs() < 1e-12,
+                            "b {b} n {n} cyclic {cyclic} entry {i}: {} vs {}",
+                            x[i],
+                            d[i]
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn chain_form_failures_are_reported() {
+        let j = ChainJacobian::new(3, 5, true).expect("size");
+        let mut lu = BlockTridiagonalLu::new(j.structure()).expect("structure");
+        // shift 0 of the zero matrix: singular; shift 2: 2 I
+        assert!(matches!(
+            lu.factor_chain_shifted(0.0, &j),
+            Err(Error::SingularMatrix { .. })
+        ));
+        assert!(!lu.is_condensed());
+        lu.factor_chain_shifted(2.0, &j).expect("regular");
+        let mut x = vec![2.0; 15];
+        lu.solve(&mut x).expect("length");
+        assert!(x.iter().all(|v| (v - 1.0).abs() < 1e-15));
+        // another structure, a forbidden condensation, a non-finite entry
+        let other = ChainJacobian::new(3, 5, false).expect("size");
+        assert!(matches!(
+            lu.factor_chain_shifted(2.0, &other),
+            Err(Error::DimensionMismatch { .. })
+        ));
+        lu.set_condensation(false);
+        assert!(matches!(
+            lu.factor_chain_shifted(2.0, &j),
+            Err(Error::Unsupported { .. })
+        ));
+        lu.set_condensation(true);
+        let mut bad = j.clone();
+        bad.rows_mut()[2].v_v = f64::NAN;
+        assert!(lu.factor_chain_shifted(2.0, &bad).is_err());
+        assert!(!lu.is_condensed());
+    }
+
     #[test]
     fn matrices_off_the_chain_pattern_use_the_block_elimination() {
         // each forbidden entry of block row 1 of a 3-state cyclic chain, in turn
@@ -906,15 +1122,91 @@ mod tests {
         assert!(!lu.is_condensed());
     }
 
+    /// The condensed interleaved solve (`Condensed::solve_interleaved`):
+    /// bit-identical to the single condensed solves for every chunk width the
+    /// variational columns use, and equal to nalgebra's dense LU with partial
+    /// pivoting (an independent factorisation) of the same matrix.
     #[test]
     fn condensed_interleaved_right_hand_sides_are_bit_identical_to_single_solves() {
-        for (b, n, cyclic) in [(2, 5, false), (3, 7, true), (3, 4, false)] {
-            let a = random_chain(b, n, cyclic, 5);
+        for b in [2, 3] {
+            for (n, cyclic) in [
+                (1, false),
+                (4, false),
+                (30, false),
+                (3, true),
+                (7, true),
+                (30, true),
+            ] {
+                let a = random_chain(b, n, cyclic, 5 + n as u64);
+                let mut lu = BlockTridiagonalLu::new(a.structure()).expect("structure");
+                lu.factor_shifted(6.0, &a).expect("regular");
+                assert!(lu.is_condensed());
+                let dim = b * n;
+                let mut m = a.to_dense().map(|v| -v);
+                for i in 0..dim {
+                    m[(i, i)] += 6.0;
+                }
+                let dense = m.lu();
+                let (rhs, sols) = assert_interleaved_equals_single_solves::<8>(&lu, dim, 9);
+                assert_interleaved_equals_single_solves::<4>(&lu, dim, 10);
+                assert_interleaved_equals_single_solves::<2>(&lu, dim, 11);
+                assert_interleaved_equals_single_solves::<1>(&lu, dim, 12);
+                for (r, x) in rhs.iter().zip(&sols) {
+                    let y = dense
+                        .solve(&nalgebra::DVector::from_column_slice(r))
+                        .expect("regular");
+                    for i in 0..dim {
+                        assert!(
+                            (x[i] - y[i]).abs() < 1e-12,
+                            "b {b} n {n} cyclic {cyclic} entry {i}: {} vs {}",
+                            x[i],
+                            y[i]
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    /// The other two ways of solving the columns with condensed factors
+    /// (one at a time; block factors kept as well) give the same solutions,
+    /// while the single solves stay condensed.
+    #[test]
+    fn interleaved_solve_modes_agree_on_condensed_matrices() {
+        for (b, n, cyclic) in [(2, 30, true), (3, 30, true), (3, 6, false)] {
+            let a = random_chain(b, n, cyclic, 23);
+            let dim = b * n;
             let mut lu = BlockTridiagonalLu::new(a.structure()).expect("structure");
             lu.factor_shifted(6.0, &a).expect("regular");
-            assert!(lu.is_condensed());
-            let dim = b * n;
-            assert_interleaved_equals_single_solves(&lu, dim, 9);
+            let (_, reference) = assert_interleaved_equals_single_solves::<8>(&lu, dim, 3);
+            // one at a time: bit-identical
+            lu.set_interleaved_solve(InterleavedSolve::CondensedOneByOne);
+            lu.factor_shifted(6.0, &a).expect("regular");
+            let (_, one) = assert_interleaved_equals_single_solves::<8>(&lu, dim, 3);
+            assert_eq!(one, reference);
+            // block factors: the block elimination's rounding
+            lu.set_interleaved_solve(InterleavedSolve::BlockFactors);
+            lu.factor_shifted(6.0, &a).expect("regular");
+            assert!(lu.is_condensed() && lu.block_too);
+            let mut seed = 3u64;
+            let cols: Vec<Vec<f64>> = (0..8)
+                .map(|_| (0..dim).map(|_| lcg(&mut seed)).collect())
+                .collect();
+            let mut x = vec![0.0; 8 * dim];
+            for (c, col) in cols.iter().enumerate() {
+                for (r, v) in col.iter().enumerate() {
+                    x[r * 8 + c] = *v;
+                }
+            }
+            lu.solve_interleaved::<8>(&mut x, &mut vec![0.0; dim]);
+            for (c, want) in reference.iter().enumerate() {
+                for (r, w) in want.iter().enumerate() {
+                    assert!(
+                        (x[r * 8 + c] - w).abs() < 1e-12,
+                        "b {b} column {c} entry {r}"
+                    );
+                }
+            }
         }
     }
 
