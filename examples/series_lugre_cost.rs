@@ -15,6 +15,18 @@
 //! relative difference of the final states. On a loaded machine wall time
 //! is mostly waiting: `--solver block` and `--solver dense` run one solver
 //! only, to be timed as processes (`/usr/bin/time -f %U`, CPU seconds).
+//!
+//! `--per-period` is the cost probe of one case of the study: the block
+//! solver only, from rest to `--t-end`, printing per excitation period
+//! `T = 2π/ω` the accepted and rejected steps, the smallest and median
+//! accepted step and the wall time, and a JSON summary. `--nd`, `--ratio`
+//! (default 1-ND case (c), 0.56), `--rtol`, `--atol` (the study's 10⁻⁷,
+//! 10⁻⁹) and `--node-mass` select the case and the tolerances, so that the
+//! steps per period of the tolerances and of the node mass can be compared:
+//!
+//! ```text
+//! cargo run --release --example series_lugre_cost -- --per-period --nd 1 --ratio 1.0 --t-end 60
+//! ```
 
 use std::process::ExitCode;
 use std::time::Instant;
@@ -32,12 +44,27 @@ fn run() -> Result<(), String> {
     let mut t_end: f64 = 20.0;
     let mut repeat = 3usize;
     let mut only: Option<LinearSolver> = None;
+    let mut probe = Probe {
+        nd: 1,
+        ratio: 0.56,
+        rtol: 1e-7,
+        atol: 1e-9,
+        node_mass: SERIES_NODE_MASS,
+    };
+    let mut per_period = false;
     let mut it = std::env::args().skip(1);
     while let Some(flag) = it.next() {
         let mut value = || it.next().ok_or_else(|| format!("{flag} needs a value"));
+        let num = |v: String| v.parse::<f64>().map_err(|e| format!("{flag}: {e}"));
         match flag.as_str() {
             "--t-end" => t_end = value()?.parse().map_err(|e| format!("--t-end: {e}"))?,
             "--repeat" => repeat = value()?.parse().map_err(|e| format!("--repeat: {e}"))?,
+            "--per-period" => per_period = true,
+            "--nd" => probe.nd = value()?.parse().map_err(|e| format!("--nd: {e}"))?,
+            "--ratio" => probe.ratio = num(value()?)?,
+            "--rtol" => probe.rtol = num(value()?)?,
+            "--atol" => probe.atol = num(value()?)?,
+            "--node-mass" => probe.node_mass = num(value()?)?,
             "--solver" => {
                 only = Some(match value()?.as_str() {
                     "block" => LinearSolver::Auto,
@@ -47,7 +74,9 @@ fn run() -> Result<(), String> {
             }
             "-h" | "--help" => {
                 println!(
-                    "series_lugre_cost [--t-end T (20)] [--repeat K (3)] [--solver block|dense]"
+                    "series_lugre_cost [--t-end T (20)] [--repeat K (3)] [--solver block|dense]\n\
+                     series_lugre_cost --per-period [--t-end T] [--nd N (1)] [--ratio R (0.56)] \
+                     [--rtol (1e-7)] [--atol (1e-9)] [--node-mass M (1e-3)]"
                 );
                 return Ok(());
             }
@@ -56,6 +85,9 @@ fn run() -> Result<(), String> {
     }
     if !(t_end > 0.0 && t_end.is_finite()) || repeat == 0 {
         return Err("--t-end must be positive and --repeat at least 1".into());
+    }
+    if per_period {
+        return per_period_cost(&probe, t_end);
     }
     // 1-ND case (c) of the study, its tolerances (examples/support/model_forms.rs)
     let sys = presets::disk_series_lugre(1, 0.56, SERIES_NODE_MASS).map_err(|e| e.to_string())?;
@@ -117,6 +149,78 @@ fn run() -> Result<(), String> {
         d / b,
         steps.0,
         steps.1
+    );
+    Ok(())
+}
+
+/// The case and tolerances of `--per-period`.
+struct Probe {
+    nd: usize,
+    ratio: f64,
+    rtol: f64,
+    atol: f64,
+    node_mass: f64,
+}
+
+/// Steps per excitation period of one case from rest (block solver).
+fn per_period_cost(p: &Probe, t_end: f64) -> Result<(), String> {
+    let err = |e: stickslip::Error| e.to_string();
+    let sys = presets::disk_series_lugre(p.nd, p.ratio, p.node_mass).map_err(err)?;
+    let omega = p.ratio * presets::omega_nd_open(p.nd);
+    let period = std::f64::consts::TAU / omega;
+    let mut rodas = Rodas5p::new(Tolerances::new(p.rtol, p.atol).map_err(err)?);
+    let start = Instant::now();
+    rodas
+        .init(&sys, 0.0, &sys.rest_state(), t_end)
+        .map_err(err)?;
+    let (mut k, mut last) = (1usize, (rodas.stats(), 0.0f64));
+    let mut h: Vec<f64> = Vec::new();
+    let mut per: Vec<usize> = Vec::new();
+    eprintln!(
+        "{} ND ratio {} (ω = {omega:.6}, T = {period:.4}), rtol {:e}, atol {:e}, m_n {:e}",
+        p.nd, p.ratio, p.rtol, p.atol, p.node_mass
+    );
+    while rodas.t() < t_end {
+        rodas.step(&sys).map_err(err)?;
+        h.push(rodas.t() - rodas.t_prev());
+        if rodas.t() >= (k as f64 * period).min(t_end) {
+            let (s, w) = (rodas.stats(), start.elapsed().as_secs_f64());
+            let hmin = h.iter().copied().fold(f64::INFINITY, f64::min);
+            let hmed = median(&mut h);
+            eprintln!(
+                "  period {k:4} (t = {:8.2}): {:6} accepted, {:4} rejected, h min {hmin:.2e} \
+                 median {hmed:.2e}, {:.2} s",
+                rodas.t(),
+                s.accepted - last.0.accepted,
+                s.rejected - last.0.rejected,
+                w - last.1
+            );
+            per.push(s.accepted - last.0.accepted);
+            h.clear();
+            last = (s, w);
+            k += 1;
+        }
+    }
+    let s = rodas.stats();
+    let secs = start.elapsed().as_secs_f64();
+    let mut tail: Vec<f64> = per.iter().rev().take(10).map(|&n| n as f64).collect();
+    println!(
+        "{{\"nd\": {}, \"ratio\": {}, \"rtol\": {:e}, \"atol\": {:e}, \"node_mass\": {:e}, \
+         \"t_end\": {t_end}, \"period\": {period:.6}, \"accepted\": {}, \"rejected\": {}, \
+         \"steps_per_period_last10_median\": {}, \"wall_s\": {secs:.2}, \"us_per_step\": {:.1}}}",
+        p.nd,
+        p.ratio,
+        p.rtol,
+        p.atol,
+        p.node_mass,
+        s.accepted,
+        s.rejected,
+        if tail.is_empty() {
+            0.0
+        } else {
+            median(&mut tail)
+        },
+        1e6 * secs / s.accepted.max(1) as f64
     );
     Ok(())
 }
