@@ -17,6 +17,7 @@
 //! ```text
 //! cargo run --release --example disk_model_forms_series -- --out docs/figures
 //! cargo run --release --example disk_model_forms_series -- --out docs/figures --nd 1 --cases a,d
+//! cargo run --release --example disk_model_forms_series -- --out docs/figures --runs 1d,1a,2d,2c,2b,2a
 //! cargo run --release --example disk_model_forms_series -- --out docs/figures --nd 1 --cases b,c,d --node-mass 1e-4
 //! cargo run --release --example disk_model_forms_series -- --out docs/figures --nd 1 --sweep 0.45:0.65:0.05
 //! cargo run --release --example disk_model_forms_series -- --quick   # 1-ND (b)–(d), shorter runs
@@ -55,6 +56,7 @@ struct Selection {
     cases: Option<Vec<f64>>,
     node_mass: Option<f64>,
     sweep: Option<Vec<f64>>,
+    runs: Option<Vec<(usize, f64)>>,
     threads: Option<usize>,
 }
 
@@ -64,6 +66,7 @@ impl Selection {
             || self.cases.is_some()
             || self.node_mass.is_some()
             || self.sweep.is_some()
+            || self.runs.is_some()
     }
 }
 
@@ -72,6 +75,7 @@ const USAGE: &str = "selection (any of them: only these runs):\n  \
     --cases LIST       cases among a,b,c,d (default all)\n  \
     --node-mass M      node mass in blade masses (default 1e-3)\n  \
     --sweep R0:R1:STEP or LIST   Fig. 13 sweep ratios (sweep lengths, own CSV)\n  \
+    --runs LIST        cases in this order, ND and letter, e.g. 1d,1a,2d,2c\n  \
     --threads N        1 or 2 worker threads (default 2)";
 
 /// `0.45:0.65:0.05` (both ends included) or `0.5,0.55`; rounded to 10⁻⁶.
@@ -146,6 +150,26 @@ fn split_args(args: Vec<String>) -> support::Result<(Selection, Vec<String>)> {
                 sel.node_mass = Some(m);
             }
             "--sweep" => sel.sweep = Some(parse_ratios(&value()?)?),
+            "--runs" => {
+                let v = value()?;
+                let r = v
+                    .split(',')
+                    .map(|s| {
+                        let s = s.trim();
+                        let nd = match s.get(..1) {
+                            Some("1") => 1,
+                            Some("2") => 2,
+                            _ => return Err(format!("--runs: `{s}` is not ND 1 or 2 and a case")),
+                        };
+                        CASES
+                            .iter()
+                            .find(|c| s.len() == 2 && s.ends_with(c.0))
+                            .map(|c| (nd, c.1))
+                            .ok_or_else(|| format!("--runs: `{s}` is not ND 1 or 2 and a case a–d"))
+                    })
+                    .collect::<Result<Vec<_>, _>>()?;
+                sel.runs = Some(r);
+            }
             "--threads" => {
                 let v = value()?;
                 sel.threads = Some(match v.as_str() {
@@ -163,6 +187,9 @@ fn split_args(args: Vec<String>) -> support::Result<(Selection, Vec<String>)> {
     }
     if sel.sweep.is_some() && sel.cases.is_some() {
         return Err("--sweep and --cases exclude each other".into());
+    }
+    if sel.runs.is_some() && (sel.sweep.is_some() || sel.cases.is_some() || sel.nd.is_some()) {
+        return Err("--runs excludes --nd, --cases and --sweep".into());
     }
     Ok((sel, rest))
 }
@@ -252,13 +279,19 @@ fn run() -> support::Result<()> {
             .clone()
             .or_else(|| sel.cases.clone())
             .unwrap_or_else(|| CASES.iter().map(|c| c.1).collect());
-        for &nd in sel.nd.as_ref().unwrap_or(&default_nd) {
-            for &r in &ratios {
-                jobs.push(Job {
-                    node_mass: mass,
-                    ..Job::new(Form::Series, Forcing::Pulses, nd, r)
-                });
-            }
+        let pairs: Vec<(usize, f64)> = sel.runs.clone().unwrap_or_else(|| {
+            sel.nd
+                .as_ref()
+                .unwrap_or(&default_nd)
+                .iter()
+                .flat_map(|&nd| ratios.iter().map(move |&r| (nd, r)))
+                .collect()
+        });
+        for (nd, r) in pairs {
+            jobs.push(Job {
+                node_mass: mass,
+                ..Job::new(Form::Series, Forcing::Pulses, nd, r)
+            });
         }
     } else {
         let cases: Vec<(char, f64)> = if cli.quick {
@@ -462,5 +495,9 @@ mod tests {
         assert_eq!(sel.node_mass, Some(1e-4));
         assert!(split_args(vec!["--cases".into(), "e".into()]).is_err());
         assert!(split_args(vec!["--nd".into(), "3".into()]).is_err());
+        let (sel, _) = split_args(vec!["--runs".into(), "1d,2a".into()]).unwrap();
+        assert_eq!(sel.runs, Some(vec![(1, 0.49), (2, 1.0)]));
+        assert!(split_args(vec!["--runs".into(), "3a".into()]).is_err());
+        assert!(split_args(vec!["--runs".into(), "1e".into()]).is_err());
     }
 }
