@@ -19,7 +19,9 @@
 //! `--per-period` is the cost probe of one case of the study: the block
 //! solver only, from rest to `--t-end`, printing per excitation period
 //! `T = 2π/ω` the accepted and rejected steps, the smallest and median
-//! accepted step and the wall time, and a JSON summary. `--nd`, `--ratio`
+//! accepted step, the wall time and, at the step ends, the largest bristle
+//! velocity (node → next blade), blade-pair velocity and bristle load
+//! `σ0|z|/f_s` (1 at breakaway) over the contacts, and a JSON summary. `--nd`, `--ratio`
 //! (default 1-ND case (c), 0.56), `--rtol`, `--atol` (the study's 10⁻⁷,
 //! 10⁻⁹) and `--node-mass` select the case and the tolerances, so that the
 //! steps per period of the tolerances and of the node mass can be compared:
@@ -180,21 +182,41 @@ fn per_period_cost(p: &Probe, t_end: f64) -> Result<(), String> {
         "{} ND ratio {} (ω = {omega:.6}, T = {period:.4}), rtol {:e}, atol {:e}, m_n {:e}",
         p.nd, p.ratio, p.rtol, p.atol, p.node_mass
     );
+    // per period: the largest bristle velocity u̇_j (node j → blade j+1), the
+    // largest blade-pair velocity ẋ_{j+1} − ẋ_j and the largest bristle load
+    // σ0|z_j|/f_s (1: breakaway), at the step ends
+    let n = sys.contacts();
+    let f_s = presets::stribeck().map_err(err)?.f_s();
+    let mut peaks = [0.0f64; 3];
     while rodas.t() < t_end {
         rodas.step(&sys).map_err(err)?;
         h.push(rodas.t() - rodas.t_prev());
+        let y = rodas.state();
+        for j in 0..n {
+            let (b, c) = (2 * j, 2 * ((j + 1) % n));
+            let pair = y[sys.velocity_index(c)] - y[sys.velocity_index(b)];
+            let z = sys.contact_state_index(j).map_or(0.0, |k| y[k]);
+            peaks[0] = peaks[0].max(sys.relative_velocity(j, y).abs());
+            peaks[1] = peaks[1].max(pair.abs());
+            peaks[2] = peaks[2].max(presets::OSCILLATOR_SIGMA0 * z.abs() / f_s);
+        }
         if rodas.t() >= (k as f64 * period).min(t_end) {
             let (s, w) = (rodas.stats(), start.elapsed().as_secs_f64());
             let hmin = h.iter().copied().fold(f64::INFINITY, f64::min);
             let hmed = median(&mut h);
             eprintln!(
                 "  period {k:4} (t = {:8.2}): {:6} accepted, {:4} rejected, h min {hmin:.2e} \
-                 median {hmed:.2e}, {:.2} s",
+                 median {hmed:.2e}, {:.2} s; max |u̇ bristle| {:.2e}, |ẋ pair| {:.2e}, \
+                 σ0|z|/f_s {:.3}",
                 rodas.t(),
                 s.accepted - last.0.accepted,
                 s.rejected - last.0.rejected,
-                w - last.1
+                w - last.1,
+                peaks[0],
+                peaks[1],
+                peaks[2]
             );
+            peaks = [0.0; 3];
             per.push(s.accepted - last.0.accepted);
             h.clear();
             last = (s, w);
