@@ -86,32 +86,50 @@ fn timed<T>(f: impl FnOnce() -> stickslip::Result<T>) -> stickslip::Result<(f64,
     Ok((s.elapsed().as_secs_f64(), v))
 }
 
+/// The benchmark's cyclic chain: running wave of 1 ND at ω = 0.8 (amplitude
+/// 0.5), normal load 0.3, coupling 0.1, the given damping; with its period.
+fn bench_chain<L: FrictionLaw + Clone>(
+    law: L,
+    n: usize,
+    damping: f64,
+) -> stickslip::Result<(Chain<L, RampedHalfSine>, f64)> {
+    let omega = 0.8;
+    let wave = RampedHalfSine::running_wave(0.5, 0.0, omega, n, 1)?;
+    let params = ChainParams {
+        damping,
+        normal_load: 0.3,
+        coupling: 0.1,
+    };
+    Ok((Chain::cyclic(n, law, wave, params)?, 2.0 * PI / omega))
+}
+
+/// A state on the attractor: `periods` periods from rest, from `t0`.
+fn warm_state<L: FrictionLaw + Clone, I: Integrator<Chain<L, RampedHalfSine>>>(
+    chain: &Chain<L, RampedHalfSine>,
+    integrator: &mut I,
+    (t0, t, periods): (f64, f64, f64),
+) -> stickslip::Result<Vec<f64>> {
+    let warm = solve(
+        chain,
+        integrator,
+        &chain.rest_state(),
+        (t0, t0 + periods * t),
+        &SolveOptions::new(Output::Final),
+    )?;
+    Ok(warm.last_state().map(<[f64]>::to_vec).unwrap_or_default())
+}
+
 fn run<L: FrictionLaw + Clone>(
     law: L,
     n: usize,
     repeat: usize,
     explicit: bool,
 ) -> stickslip::Result<String> {
-    let omega = 0.8;
-    let wave = RampedHalfSine::running_wave(0.5, 0.0, omega, n, 1)?;
-    let params = ChainParams {
-        damping: 0.02,
-        normal_load: 0.3,
-        coupling: 0.1,
-    };
-    let chain = Chain::cyclic(n, law, wave, params)?;
-    let t = 2.0 * PI / omega;
+    let (chain, t) = bench_chain(law, n, 0.02)?;
     let t0 = 0.3;
     let tol = Tolerances::new(1e-8, 1e-10)?;
-    // a state on the attractor: 60 periods from rest
-    let warm = solve(
-        &chain,
-        &mut Rodas4::new(tol),
-        &chain.rest_state(),
-        (t0, t0 + 60.0 * t),
-        &SolveOptions::new(Output::Final),
-    )?;
-    let y0 = warm.last_state().map(<[f64]>::to_vec).unwrap_or_default();
+    // a state on the attractor: 60.0 periods from rest
+    let y0 = warm_state(&chain, &mut Rodas4::new(tol), (t0, t, 60.0))?;
     let final_only = SolveOptions::new(Output::Final);
     let (mut plain_d, mut full_d, mut plain_r, mut full_r) = (vec![], vec![], vec![], vec![]);
     let (mut steps_d, mut steps_dm, mut steps_r) = (0, 0, 0);
@@ -279,25 +297,11 @@ fn run_profile<L: FrictionLaw + Clone>(
     n: usize,
     how: ColumnSolve,
 ) -> stickslip::Result<String> {
-    let omega = 0.8;
-    let wave = RampedHalfSine::running_wave(0.5, 0.0, omega, n, 1)?;
-    let params = ChainParams {
-        damping: 0.02,
-        normal_load: 0.3,
-        coupling: 0.1,
-    };
-    let chain = Chain::cyclic(n, law, wave, params)?;
-    let t = 2.0 * PI / omega;
+    let (chain, t) = bench_chain(law, n, 0.02)?;
     let t0 = 0.3;
     let tol = Tolerances::new(1e-8, 1e-10)?;
-    let warm = solve(
-        &chain,
-        &mut Rodas4::new(tol),
-        &chain.rest_state(),
-        (t0, t0 + 60.0 * t),
-        &SolveOptions::new(Output::Final),
-    )?;
-    let y0 = warm.last_state().map(<[f64]>::to_vec).unwrap_or_default();
+    // a state on the attractor: 60.0 periods from rest
+    let y0 = warm_state(&chain, &mut Rodas4::new(tol), (t0, t, 60.0))?;
     let (sp, plain) = timed(|| profile_plain_period(&chain, tol, &y0, t0, t))?;
     let mut rv = Rodas4Variational::new(Rodas4::new(tol)).with_column_solve(how);
     let (sm, steps) = timed(|| profile_monodromy(&chain, &mut rv, &y0, t0, t))?;
@@ -316,25 +320,11 @@ fn run_profile<L: FrictionLaw + Clone>(
 /// next crossing after the step's start: counted as "before a crossing" if
 /// that crossing is less than `window` ahead.
 fn run_kinks<L: FrictionLaw + Clone>(law: L, n: usize, window: f64) -> stickslip::Result<String> {
-    let omega = 0.8;
-    let wave = RampedHalfSine::running_wave(0.5, 0.0, omega, n, 1)?;
-    let params = ChainParams {
-        damping: 0.02,
-        normal_load: 0.3,
-        coupling: 0.1,
-    };
-    let chain = Chain::cyclic(n, law, wave, params)?;
-    let t = 2.0 * PI / omega;
+    let (chain, t) = bench_chain(law, n, 0.02)?;
     let t0 = 0.3;
     let tol = Tolerances::new(1e-8, 1e-10)?;
-    let warm = solve(
-        &chain,
-        &mut Rodas4::new(tol),
-        &chain.rest_state(),
-        (t0, t0 + 60.0 * t),
-        &SolveOptions::new(Output::Final),
-    )?;
-    let y0 = warm.last_state().map(<[f64]>::to_vec).unwrap_or_default();
+    // a state on the attractor: 60.0 periods from rest
+    let y0 = warm_state(&chain, &mut Rodas4::new(tol), (t0, t, 60.0))?;
     let dim = chain.dim();
     let b = dim / n;
     let var = Variational::new(&chain)?;
@@ -400,25 +390,15 @@ fn run_kinks<L: FrictionLaw + Clone>(law: L, n: usize, window: f64) -> stickslip
 /// shooting (N ≤ 60), the Newton–Krylov shooting and the Arnoldi multipliers.
 fn run_krylov(n: usize, repeat: usize) -> stickslip::Result<String> {
     let law = Arctangent::new(Stribeck::new(0.4, 0.3, 0.05, 2.0)?, 30.0)?;
-    let omega = 0.8;
-    let wave = RampedHalfSine::running_wave(0.5, 0.0, omega, n, 1)?;
-    let params = ChainParams {
-        damping: 0.05,
-        normal_load: 0.3,
-        coupling: 0.1,
-    };
-    let chain = Chain::cyclic(n, law, wave, params)?;
-    let t = 2.0 * PI / omega;
+    let (chain, t) = bench_chain(law, n, 0.05)?;
     let t0 = 0.3;
     let tol = Tolerances::new(1e-10, 1e-12)?;
-    let warm = solve(
+    // a state on the attractor: 15.0 periods from rest
+    let guess = warm_state(
         &chain,
         &mut Dopri5::new(Tolerances::new(1e-8, 1e-10)?),
-        &chain.rest_state(),
-        (t0, t0 + 15.0 * t),
-        &SolveOptions::new(Output::Final),
+        (t0, t, 15.0),
     )?;
-    let guess = warm.last_state().map(<[f64]>::to_vec).unwrap_or_default();
     let opts = ShootingOptions::new()
         .start_time(t0)?
         .tolerance(1e-10)?
@@ -569,26 +549,16 @@ fn run_krylov(n: usize, repeat: usize) -> stickslip::Result<String> {
 /// shooting, the Newton–Krylov shooting and the Arnoldi multipliers.
 fn run_krylov_lugre(n: usize, repeat: usize) -> stickslip::Result<String> {
     let law = LuGre::new(Stribeck::new(0.4, 0.3, 0.05, 2.0)?, 1e4, 100.0, 0.0)?;
-    let omega = 0.8;
-    let wave = RampedHalfSine::running_wave(0.5, 0.0, omega, n, 1)?;
-    let params = ChainParams {
-        damping: 0.02,
-        normal_load: 0.3,
-        coupling: 0.1,
-    };
-    let chain = Chain::cyclic(n, law, wave, params)?;
-    let t = 2.0 * PI / omega;
+    let (chain, t) = bench_chain(law, n, 0.02)?;
     let t0 = 0.3;
     let tol = Tolerances::new(1e-10, 1e-12)?;
     let rv = || Rodas4Variational::new(Rodas4::new(tol));
-    let warm = solve(
+    // a state on the attractor: 60.0 periods from rest
+    let guess = warm_state(
         &chain,
         &mut Rodas4::new(Tolerances::new(1e-8, 1e-10)?),
-        &chain.rest_state(),
-        (t0, t0 + 60.0 * t),
-        &SolveOptions::new(Output::Final),
+        (t0, t, 60.0),
     )?;
-    let guess = warm.last_state().map(<[f64]>::to_vec).unwrap_or_default();
     let opts = ShootingOptions::new()
         .start_time(t0)?
         .tolerance(1e-9)?
