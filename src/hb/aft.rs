@@ -260,6 +260,30 @@ impl Aft {
     /// (all stick: the virgin stick `s = 0`). For the set the free march
     /// takes, the frozen march gives the same numbers; for a fixed set the
     /// force is a smooth function of `Ũ` and `u̇` (no stick/slip switch).
+    /// Sample `j` of the DLFT march slipping in direction `slip` (±1): the
+    /// kinetic force `λ_j = λ_k(v_j)` and its slope `∂λ_k/∂v` stored; returns
+    /// the slider `s = Ũ_j − λ_j/ε` after it.
+    fn dlft_slip_sample<K: Fn(f64, f64) -> (f64, f64)>(
+        &mut self,
+        j: usize,
+        slip: f64,
+        eps: f64,
+        kinetic: &K,
+    ) -> Result<f64> {
+        let (lam, slope) = kinetic(self.vel[j], slip);
+        if !(lam.is_finite() && slope.is_finite()) {
+            return Err(Error::InvalidParameter {
+                name: "kinetic friction force",
+                value: if lam.is_finite() { slope } else { lam },
+                reason: "the friction law returned a non-finite slip force or slope",
+            });
+        }
+        self.f[j] = lam;
+        self.kin_b[j] = slope;
+        self.stick[j] = false;
+        Ok(self.u[j] - lam / eps)
+    }
+
     pub(crate) fn dlft_kinetic<K: Fn(f64, f64) -> (f64, f64)>(
         &mut self,
         eps: f64,
@@ -306,19 +330,8 @@ impl Aft {
                     set[j]
                 };
                 if slip != 0.0 {
-                    let (lam, slope) = kinetic(self.vel[j], slip);
-                    if !(lam.is_finite() && slope.is_finite()) {
-                        return Err(Error::InvalidParameter {
-                            name: "kinetic friction force",
-                            value: if lam.is_finite() { slope } else { lam },
-                            reason: "the friction law returned a non-finite slip force or slope",
-                        });
-                    }
-                    self.f[j] = lam;
-                    self.kin_b[j] = slope;
-                    s = self.u[j] - lam / eps;
+                    s = self.dlft_slip_sample(j, slip, eps, &kinetic)?;
                     anchor = j;
-                    self.stick[j] = false;
                 } else {
                     self.f[j] = eps * (self.u[j] - s);
                     self.kin_b[j] = 0.0;
@@ -345,19 +358,8 @@ impl Aft {
                     slip = trial.signum();
                 }
                 if slip != 0.0 {
-                    let (lam, slope) = kinetic(v, slip);
-                    if !(lam.is_finite() && slope.is_finite()) {
-                        return Err(Error::InvalidParameter {
-                            name: "kinetic friction force",
-                            value: if lam.is_finite() { slope } else { lam },
-                            reason: "the friction law returned a non-finite slip force or slope",
-                        });
-                    }
-                    self.f[j] = lam;
-                    self.kin_b[j] = slope;
-                    s = self.u[j] - lam / eps;
+                    s = self.dlft_slip_sample(j, slip, eps, &kinetic)?;
                     anchor = j;
-                    self.stick[j] = false;
                 } else {
                     self.f[j] = trial;
                     self.kin_b[j] = 0.0;
