@@ -46,6 +46,7 @@ use std::f64::consts::PI;
 use std::process::ExitCode;
 use std::time::Instant;
 
+use nalgebra::Complex;
 use stickslip::friction::FrictionLaw;
 use stickslip::integrate::{
     solve, Dopri5, Integrator, Output, Rodas4, SolveOptions, Stepper, Tolerances,
@@ -84,6 +85,25 @@ fn timed<T>(f: impl FnOnce() -> stickslip::Result<T>) -> stickslip::Result<(f64,
     let s = Instant::now();
     let v = f()?;
     Ok((s.elapsed().as_secs_f64(), v))
+}
+
+/// Largest entrywise difference of two states.
+fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()))
+}
+
+/// Largest distance of a leading multiplier to the nearest multiplier of the
+/// full monodromy.
+fn multiplier_deviation(lead: &[Complex<f64>], full: &[Complex<f64>]) -> f64 {
+    lead.iter()
+        .map(|m| {
+            full.iter()
+                .map(|e| (m - e).norm())
+                .fold(f64::INFINITY, f64::min)
+        })
+        .fold(0.0f64, f64::max)
 }
 
 /// The benchmark's cyclic chain: running wave of 1 ND at ω = 0.8 (amplitude
@@ -465,11 +485,7 @@ fn run_krylov(n: usize, repeat: usize) -> stickslip::Result<String> {
         })?;
         shoot_cd.push(s);
         products_cd = kcd.products;
-        dy_cd = kcd
-            .y0
-            .iter()
-            .zip(&kry.y0)
-            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+        dy_cd = max_abs_diff(&kcd.y0, &kry.y0);
         let (s, lcd) = timed(|| {
             leading_multipliers(
                 &chain,
@@ -487,23 +503,8 @@ fn run_krylov(n: usize, repeat: usize) -> stickslip::Result<String> {
                 shoot(&chain, &mut Dopri5::new(tol), &guess, &opts).map_err(stickslip::Error::from)
             })?;
             shoot_full.push(s);
-            dy = orbit
-                .y0
-                .iter()
-                .zip(&kry.y0)
-                .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
-            dmu = lead
-                .multipliers
-                .iter()
-                .map(|m| {
-                    orbit
-                        .floquet
-                        .multipliers
-                        .iter()
-                        .map(|e| (m - e).norm())
-                        .fold(f64::INFINITY, f64::min)
-                })
-                .fold(0.0f64, f64::max);
+            dy = max_abs_diff(&orbit.y0, &kry.y0);
+            dmu = multiplier_deviation(&lead.multipliers, &orbit.floquet.multipliers);
         }
         drop(fd);
     }
@@ -612,23 +613,8 @@ fn run_krylov_lugre(n: usize, repeat: usize) -> stickslip::Result<String> {
             timed(|| shoot(&chain, &mut rv(), &guess, &opts).map_err(stickslip::Error::from))?;
         shoot_full.push(s);
         newton_full = orbit.iterations;
-        dy = orbit
-            .y0
-            .iter()
-            .zip(&kry.y0)
-            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
-        dmu = lead
-            .multipliers
-            .iter()
-            .map(|m| {
-                orbit
-                    .floquet
-                    .multipliers
-                    .iter()
-                    .map(|e| (m - e).norm())
-                    .fold(f64::INFINITY, f64::min)
-            })
-            .fold(0.0f64, f64::max);
+        dy = max_abs_diff(&orbit.y0, &kry.y0);
+        dmu = multiplier_deviation(&lead.multipliers, &orbit.floquet.multipliers);
     }
     let (p, f, k, a, sf) = (
         min(&plain),
