@@ -52,6 +52,28 @@ fn max_rel_diff(a: &[f64], b: &[f64]) -> f64 {
         / scale
 }
 
+/// Runs `check` on open and cyclic chains of 2, 3 and 5 bodies with a LuGre
+/// and an arctangent law (cyclic from 3 bodies).
+macro_rules! on_small_chains {
+    ($check:ident) => {{
+        let p = ChainParams {
+            damping: 0.02,
+            normal_load: 0.7,
+            coupling: 0.3,
+        };
+        let lugre = LuGre::new(Stribeck::new(0.4, 0.3, 0.01, 2.0)?, 1e4, 100.0, 0.5)?;
+        let atan = Arctangent::new(Stribeck::coulomb(0.3)?, 100.0)?;
+        for n in [2, 3, 5] {
+            $check(&Chain::open(n, lugre, Zero, p)?);
+            $check(&Chain::open(n, atan, Zero, p)?);
+            if n >= 3 {
+                $check(&Chain::cyclic(n, lugre, Zero, p)?);
+                $check(&Chain::cyclic(n, atan, Zero, p)?);
+            }
+        }
+    }};
+}
+
 #[test]
 fn chains_report_their_block_structure() -> Result<()> {
     let sys = b30_fixed()?;
@@ -209,21 +231,7 @@ fn block_jacobians_equal_the_dense_ones_for_open_and_cyclic_chains() -> Result<(
         sys.jacobian(0.3, &y, &mut dense);
         assert_eq!(blocks.to_dense(), dense);
     }
-    let p = ChainParams {
-        damping: 0.02,
-        normal_load: 0.7,
-        coupling: 0.3,
-    };
-    let lugre = LuGre::new(Stribeck::new(0.4, 0.3, 0.01, 2.0)?, 1e4, 100.0, 0.5)?;
-    let atan = Arctangent::new(Stribeck::coulomb(0.3)?, 100.0)?;
-    for n in [2, 3, 5] {
-        check(&Chain::open(n, lugre, Zero, p)?);
-        check(&Chain::open(n, atan, Zero, p)?);
-        if n >= 3 {
-            check(&Chain::cyclic(n, lugre, Zero, p)?);
-            check(&Chain::cyclic(n, atan, Zero, p)?);
-        }
-    }
+    on_small_chains!(check);
     Ok(())
 }
 
@@ -256,21 +264,7 @@ fn chain_form_jacobians_equal_the_block_ones_bit_for_bit() -> Result<()> {
         assert!(!sys.chain_jacobian(0.3, &y, &mut other2));
         assert_eq!(other, other2);
     }
-    let p = ChainParams {
-        damping: 0.02,
-        normal_load: 0.7,
-        coupling: 0.3,
-    };
-    let lugre = LuGre::new(Stribeck::new(0.4, 0.3, 0.01, 2.0)?, 1e4, 100.0, 0.5)?;
-    let atan = Arctangent::new(Stribeck::coulomb(0.3)?, 100.0)?;
-    for n in [2, 3, 5] {
-        check(&Chain::open(n, lugre, Zero, p)?);
-        check(&Chain::open(n, atan, Zero, p)?);
-        if n >= 3 {
-            check(&Chain::cyclic(n, lugre, Zero, p)?);
-            check(&Chain::cyclic(n, atan, Zero, p)?);
-        }
-    }
+    on_small_chains!(check);
     check(&b30_fixed()?);
     Ok(())
 }
