@@ -80,14 +80,14 @@ fn peak_displacement(hb: &Hb, x: &[f64]) -> f64 {
         .fold(0.0, |m: f64, v| m.max(v.abs()))
 }
 
-#[test]
-fn stuck_contact_gives_the_constrained_linear_resonance_for_any_penalty() {
-    // 2 dofs, M = I, C = 0.02 I, K = [[2, −1], [−1, 1]], a Coulomb contact on
-    // dof 0 that never slips (limit 10³), forcing 0.1 cos Ωt on dof 1: dof 0 is
-    // held, dof 1 is the oscillator ẍ + 0.02 ẋ + x = 0.1 cos Ωt (K₂₂ = 1).
+/// 2 dofs, M = I, C = 0.02 I, K = [[2, −1], [−1, 1]], a set-valued contact
+/// with the slip curve `curve` on dof 0 that never slips (load 10³), forcing
+/// 0.1 cos Ωt on dof 1: for every penalty ε and every Ω of `frequencies` dof 0
+/// is held and dof 1 is the oscillator ẍ + 0.02 ẋ + x = 0.1 cos Ωt (K₂₂ = 1),
+/// whose first-harmonic amplitude is the closed form.
+fn assert_held_contact_gives_the_constrained_oscillator(curve: Stribeck, frequencies: &[f64]) {
     for eps in [0.3, 3.0, 30.0] {
-        let slider = CoulombStribeck::new(Stribeck::coulomb(1.0).unwrap());
-        let contact = Contact::grounded(0, 1e3, slider).unwrap();
+        let contact = Contact::grounded(0, 1e3, CoulombStribeck::new(curve)).unwrap();
         let mats = Matrices::new(
             DMatrix::identity(2, 2),
             DMatrix::identity(2, 2) * 0.02,
@@ -100,7 +100,7 @@ fn stuck_contact_gives_the_constrained_linear_resonance_for_any_penalty() {
             .unwrap()
             .with_dlft_penalty(eps)
             .unwrap();
-        for w in [0.5, 0.9, 1.0, 1.2] {
+        for &w in frequencies {
             let x = solve(&mut hb, w);
             let lin = 0.1 / ((1.0 - w * w).powi(2) + (0.02 * w).powi(2)).sqrt();
             let a1 = hb.amplitude(&x, 1, 1);
@@ -111,6 +111,15 @@ fn stuck_contact_gives_the_constrained_linear_resonance_for_any_penalty() {
             );
         }
     }
+}
+
+#[test]
+fn stuck_contact_gives_the_constrained_linear_resonance_for_any_penalty() {
+    // a Coulomb slider (f_s = f_d = 1, load 10³) that never slips
+    assert_held_contact_gives_the_constrained_oscillator(
+        Stribeck::coulomb(1.0).unwrap(),
+        &[0.5, 0.9, 1.0, 1.2],
+    );
 }
 
 #[test]
@@ -548,32 +557,10 @@ fn dlft_stribeck_never_slipping_is_the_stuck_oscillator_for_any_penalty() {
     // largest holding force the DLFT solution is the constrained linear one
     // (dof 0 held, dof 1: ẍ + 0.02 ẋ + x = 0.1 cos Ωt), independent of ε and
     // of the kinetic curve
-    for eps in [0.3, 3.0, 30.0] {
-        let law = CoulombStribeck::new(Stribeck::new(1.0, 0.2, 0.1, 2.0).unwrap());
-        let contact = Contact::grounded(0, 1e3, law).unwrap();
-        let mats = Matrices::new(
-            DMatrix::identity(2, 2),
-            DMatrix::identity(2, 2) * 0.02,
-            DMatrix::from_row_slice(2, 2, &[2.0, -1.0, -1.0, 1.0]),
-        )
-        .unwrap();
-        let sys = MechanicalSystem::new(mats, vec![contact], Zero).unwrap();
-        let forcing = HarmonicForcing::new().cosine(1, vec![0.0, 0.1]).unwrap();
-        let mut hb = HarmonicBalance::new(sys, forcing, Harmonics::up_to(3).unwrap(), 32)
-            .unwrap()
-            .with_dlft_penalty(eps)
-            .unwrap();
-        for w in [0.5, 0.9, 1.2] {
-            let x = solve(&mut hb, w);
-            let lin = 0.1 / ((1.0 - w * w).powi(2) + (0.02 * w).powi(2)).sqrt();
-            let a1 = hb.amplitude(&x, 1, 1);
-            let held = (0..=3).map(|h| hb.amplitude(&x, 0, h)).fold(0.0, f64::max);
-            assert!(
-                (a1 - lin).abs() < 1e-10 * lin && held < 1e-12,
-                "ε = {eps}, Ω = {w}: |Q1| {a1} against {lin}, dof 0 {held}"
-            );
-        }
-    }
+    assert_held_contact_gives_the_constrained_oscillator(
+        Stribeck::new(1.0, 0.2, 0.1, 2.0).unwrap(),
+        &[0.5, 0.9, 1.2],
+    );
 }
 
 #[test]
