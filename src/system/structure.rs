@@ -56,6 +56,18 @@ impl JacobianStructure {
             Self::BlockTridiagonal { block, blocks, .. } => Some(block * blocks),
         }
     }
+
+    /// `(block, blocks, cyclic)` of a block structure, `None` for [`Self::Dense`].
+    fn block_parts(self) -> Option<(usize, usize, bool)> {
+        match self {
+            Self::Dense => None,
+            Self::BlockTridiagonal {
+                block,
+                blocks,
+                cyclic,
+            } => Some((block, blocks, cyclic)),
+        }
+    }
 }
 
 /// A block-tridiagonal matrix, optionally block-*cyclic*-tridiagonal
@@ -126,14 +138,8 @@ impl BlockTridiagonal {
     /// A zero matrix of the given structure; `None` for
     /// [`JacobianStructure::Dense`] or an inadmissible size.
     pub fn with_structure(structure: JacobianStructure) -> Option<Self> {
-        match structure {
-            JacobianStructure::BlockTridiagonal {
-                block,
-                blocks,
-                cyclic,
-            } => Self::new(block, blocks, cyclic).ok(),
-            JacobianStructure::Dense => None,
-        }
+        let (block, blocks, cyclic) = structure.block_parts()?;
+        Self::new(block, blocks, cyclic).ok()
     }
 
     /// The structure of this matrix.
@@ -418,14 +424,8 @@ impl ChainJacobian {
 
     /// A zero Jacobian for `structure` (block size 2 or 3); `None` otherwise.
     pub fn with_structure(structure: JacobianStructure) -> Option<Self> {
-        match structure {
-            JacobianStructure::BlockTridiagonal {
-                block,
-                blocks,
-                cyclic,
-            } => Self::new(block, blocks, cyclic).ok(),
-            JacobianStructure::Dense => None,
-        }
+        let (block, blocks, cyclic) = structure.block_parts()?;
+        Self::new(block, blocks, cyclic).ok()
     }
 
     /// The block structure of the same matrix.
