@@ -57,6 +57,9 @@ use std::time::Instant;
 
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
+use stickslip::analysis::chaos::{
+    largest_lyapunov, uniform_mode_directions, zero_one_test, LyapunovOptions,
+};
 use stickslip::analysis::steady::{steady_state, SteadyOptions};
 use stickslip::excitation::RampedHalfSine;
 use stickslip::friction::LuGre;
@@ -78,6 +81,7 @@ disk_symmetry_map: stability of the cyclically symmetric orbit of the tuned 30-b
 
 usage: disk_symmetry_map [--quick] [--out DIR] [--work DIR] [--resume] [--threads] [--progress]
                          [--plot-only] [--settle T,M] [--probe ND,N0,RATIO]
+                         [--unstable-from CSV] [--refine]
 
   --quick      coarse grid (2 loads x 4 ratios, 4 starts, short runs): smoke test
   --out DIR    PNG + CSV folder (default target/figures)
@@ -90,6 +94,12 @@ usage: disk_symmetry_map [--quick] [--out DIR] [--work DIR] [--resume] [--thread
                state (default 60,60, as in the committed map)
   --probe ND,N0,RATIO  only the attractor search at one point (symmetric orbit by shooting
                from a transient first); prints one JSON line
+  --unstable-from CSV  phase B only, at the unstable points of a map CSV (the symmetric
+               orbit re-shot per point from a transient); rewrites the CSV's attractor
+               columns into --out/disk_symmetry_map.csv (+ PNG) and writes one row per
+               start to --out/disk_symmetry_map_attractors.csv (with --settle, --resume)
+  --refine     phase A only, step 0.002 on ±0.02 windows around the isolated 2-ND
+               unstable points of the committed map: --out/disk_symmetry_map_refined.{csv,png}
   -h, --help   this help";
 
 /// The grid and the numerical settings (recorded in the sweep headers).
@@ -420,6 +430,57 @@ struct End {
     /// Sorted blade amplitudes over the last period(s).
     signature: Vec<f64>,
     localisation: f64,
+    /// The periodicity test with its bound, at the last stroboscopic sample
+    /// `n`: `d = min_{k ≤ 8} max_{m < k} max_i |y_{n−m,i} − y_{n−m−k,i}| / s_i`
+    /// (`s_i` = max |y_i| over the run; the test of `steady_state`, periodic
+    /// iff `d ≤ steady_tol`), and the `k` of that minimum.
+    #[serde(default)]
+    return_distance: f64,
+    #[serde(default)]
+    return_k: usize,
+    /// `ln(d_end / d_mid) / (n_end − n_mid)`: the decay rate per period of
+    /// that distance over the second half of the steady-state run (< 0: the
+    /// run is converging to a period-`k` orbit, a slow transient).
+    #[serde(default)]
+    return_rate: f64,
+    /// The 0–1 test `K` (Gottwald & Melbourne) on the stroboscopic samples of
+    /// blade 0's displacement over the steady-state run (NaN for periodic
+    /// ends): ≈ 0 regular (quasi-periodic), ≈ 1 chaotic.
+    #[serde(default = "nan")]
+    zero_one: f64,
+    /// Largest Lyapunov exponent per unit time with the uniform (0-ND)
+    /// directions projected out (`analysis::chaos`), from the end state;
+    /// computed for one representative end of each distinct attractor, NaN
+    /// for the others.
+    #[serde(default = "nan")]
+    lyapunov: f64,
+    /// `(t, y)` at the end of the run (not recorded).
+    #[serde(skip)]
+    last: Option<(f64, Vec<f64>)>,
+}
+
+fn nan() -> f64 {
+    f64::NAN
+}
+
+/// Lyapunov runs: periods averaged, transient periods, Dopri5 rtol.
+const LYAPUNOV_PERIODS: usize = 150;
+const LYAPUNOV_TRANSIENT: usize = 20;
+const LYAPUNOV_RTOL: f64 = 1e-7;
+/// Separation `d0` (the disk examples' value: above the integration error at rtol 1e-7).
+const LYAPUNOV_SEPARATION: f64 = 1e-4;
+
+/// λ₁ of the disk from `(t0, y0)`, uniform mode projected out.
+fn lyapunov(d: &Disk, t0: f64, y0: &[f64]) -> stickslip::Result<f64> {
+    let t = d.period().unwrap_or(1.0);
+    let opts = LyapunovOptions::new((LYAPUNOV_PERIODS + LYAPUNOV_TRANSIENT) as f64 * t)
+        .start_time(t0)
+        .transient(LYAPUNOV_TRANSIENT as f64 * t)
+        .interval(t)
+        .separation(LYAPUNOV_SEPARATION)
+        .project_out(uniform_mode_directions(BLADES, STRIDE));
+    let mut dopri = Dopri5::new(Tolerances::new(LYAPUNOV_RTOL, 1e-2 * LYAPUNOV_RTOL)?);
+    Ok(largest_lyapunov(d, &mut dopri, y0, &opts)?.exponent)
 }
 
 /// The attractors found at one point.
@@ -480,7 +541,8 @@ fn attractors(design: &Design, probe: &Probe, rng: &mut sweep::SplitMix64) -> At
     }
     // distinct attractors: same class and period, signatures within 2 % (5 % non-periodic)
     let mut reps: Vec<&End> = Vec::new();
-    for e in ends.iter().filter(|e| e.class != "failed") {
+    let mut rep_ids: Vec<usize> = Vec::new();
+    for (i, e) in ends.iter().enumerate().filter(|(_, e)| e.class != "failed") {
         let same = |r: &&End| {
             let tol = if e.class == "nonperiodic" { 0.05 } else { 0.02 };
             r.class == e.class
@@ -493,6 +555,16 @@ fn attractors(design: &Design, probe: &Probe, rng: &mut sweep::SplitMix64) -> At
         };
         if !reps.iter().any(same) {
             reps.push(e);
+            rep_ids.push(i);
+        }
+    }
+    // λ₁ of one end per distinct attractor
+    let mut lyap = vec![f64::NAN; ends.len()];
+    if let Ok(d) = &d {
+        for &i in &rep_ids {
+            if let Some((t, y)) = &ends[i].last {
+                lyap[i] = lyapunov(d, *t, y).unwrap_or(f64::NAN);
+            }
         }
     }
     let count = |c: &str| reps.iter().filter(|e| e.class == c).count();
@@ -508,7 +580,11 @@ fn attractors(design: &Design, probe: &Probe, rng: &mut sweep::SplitMix64) -> At
             .iter()
             .filter(|e| e.class == "broken")
             .fold(0.0f64, |m, e| m.max(e.localisation)),
-        ends,
+        ends: ends
+            .into_iter()
+            .zip(lyap)
+            .map(|(e, l)| End { lyapunov: l, ..e })
+            .collect(),
         seconds: start.elapsed().as_secs_f64(),
     }
 }
@@ -520,7 +596,35 @@ fn failed(why: &str) -> End {
         periods: None,
         signature: Vec::new(),
         localisation: 0.0,
+        return_distance: f64::NAN,
+        return_k: 0,
+        return_rate: f64::NAN,
+        zero_one: f64::NAN,
+        lyapunov: f64::NAN,
+        last: None,
     }
+}
+
+/// The stroboscopic return distance at sample `n` (see [`End::return_distance`]):
+/// `(d, k)` minimal over `k ≤ 8`; `(NaN, 0)` if fewer than 3 samples.
+fn return_distance(samples: &[Vec<f64>], scale: &[f64], n: usize) -> (f64, usize) {
+    let mut best = (f64::NAN, 0);
+    for k in 1..=8usize {
+        if n + 1 < 2 * k {
+            break;
+        }
+        let d = (0..k).fold(0.0f64, |m, j| {
+            let (a, b) = (&samples[n - j], &samples[n - j - k]);
+            a.iter()
+                .zip(b)
+                .zip(scale)
+                .fold(m, |m, ((x, y), s)| m.max((x - y).abs() / (s + 1e-300)))
+        });
+        if !(d >= best.0) {
+            best = (d, k);
+        }
+    }
+    best
 }
 
 fn run_start(
@@ -608,11 +712,39 @@ fn run_start(
             }
         }
     };
+    let zero_one = if ss.k.is_none() {
+        let x0: Vec<f64> = ss.samples.iter().map(|y| y[0]).collect();
+        zero_one_test(&x0, None).unwrap_or(f64::NAN)
+    } else {
+        f64::NAN
+    };
+    // the periodicity test with its bound, at the end and halfway through
+    let mut scale = vec![0.0f64; ss.samples.first().map_or(0, Vec::len)];
+    for y in &ss.samples {
+        for (s, v) in scale.iter_mut().zip(y) {
+            *s = s.max(v.abs());
+        }
+    }
+    let n_end = ss.samples.len().saturating_sub(1);
+    let n_mid = n_end / 2;
+    let (d_end, k_end) = return_distance(&ss.samples, &scale, n_end);
+    let (d_mid, _) = return_distance(&ss.samples, &scale, n_mid);
+    let return_rate = if n_end > n_mid && d_end > 0.0 && d_mid > 0.0 {
+        (d_end / d_mid).ln() / (n_end - n_mid) as f64
+    } else {
+        f64::NAN
+    };
     Ok(End {
         class: class.into(),
         periods: ss.k,
         signature,
         localisation,
+        return_distance: d_end,
+        return_k: k_end,
+        return_rate,
+        zero_one,
+        lyapunov: f64::NAN,
+        last: Some((ss.t, ss.y.clone())),
     })
 }
 
@@ -628,6 +760,10 @@ struct Options {
     settle: Option<(usize, usize)>,
     /// `--probe ND,N0,RATIO`: the attractor search of phase B at one point only.
     probe: Option<(usize, f64, f64)>,
+    /// `--unstable-from CSV`: phase B only, at the unstable points of a map CSV.
+    unstable_from: Option<PathBuf>,
+    /// `--refine`: phase A on the fine ratio windows of [`REFINE`].
+    refine: bool,
 }
 
 fn parse() -> support::Result<Option<Options>> {
@@ -641,6 +777,8 @@ fn parse() -> support::Result<Option<Options>> {
         plot_only: false,
         probe: None,
         settle: None,
+        unstable_from: None,
+        refine: false,
     };
     let mut it = std::env::args().skip(1);
     while let Some(a) = it.next() {
@@ -654,6 +792,12 @@ fn parse() -> support::Result<Option<Options>> {
             "--threads" => o.threads = true,
             "--progress" => o.progress = true,
             "--plot-only" => o.plot_only = true,
+            "--refine" => o.refine = true,
+            "--unstable-from" => {
+                o.unstable_from = Some(PathBuf::from(
+                    it.next().ok_or("--unstable-from needs a map CSV")?,
+                ));
+            }
             "--settle" => {
                 let v = it.next().ok_or("--settle needs TRANSIENT,MAX")?;
                 let (a, b) = v
@@ -777,6 +921,21 @@ fn run() -> support::Result<()> {
         println!("{}", serde_json::to_string(&a)?);
         return Ok(());
     }
+    if o.refine {
+        refine(&o, &design, &work)?;
+        eprintln!("wall {:.1} s", wall.elapsed().as_secs_f64());
+        return Ok(());
+    }
+    if let Some(path) = &o.unstable_from {
+        let n = phase_b_from_csv(&o, &design, &design_b, path, &work)?;
+        println!(
+            "{{\"example\": \"disk_symmetry_map\", \"phase_b_points\": {n}, \"settle\": [{}, {}], \"wall_s\": {:.1}}}",
+            design_b.transient_periods,
+            design_b.max_periods,
+            wall.elapsed().as_secs_f64()
+        );
+        return Ok(());
+    }
     // phase A
     let lines = design.lines();
     let dir_a = work.join("orbits");
@@ -868,6 +1027,301 @@ fn run() -> support::Result<()> {
     Ok(())
 }
 
+/// The rows of a map CSV written by [`write_map`] (columns checked against
+/// [`HEADER`]; `NaN` cells are read as NaN).
+fn read_map(path: &Path) -> support::Result<Vec<[f64; 18]>> {
+    let mut r = csv::Reader::from_path(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let head: Vec<String> = r.headers()?.iter().map(str::to_string).collect();
+    if head != HEADER {
+        return Err(format!(
+            "{}: not a disk_symmetry_map CSV (columns {head:?})",
+            path.display()
+        )
+        .into());
+    }
+    let mut rows = Vec::new();
+    for rec in r.records() {
+        let rec = rec?;
+        let mut row = [0.0; 18];
+        for (x, f) in row.iter_mut().zip(rec.iter()) {
+            *x = f.trim().parse()?;
+        }
+        rows.push(row);
+    }
+    Ok(rows)
+}
+
+/// Phase B alone at the unstable points of the map CSV `path`: per point the
+/// symmetric orbit is shot again (from a transient, as `--probe` does) for the
+/// perturbed starts; the random starts use the line's resonant amplitude level
+/// (the largest `amplitude` of the CSV's `(nd, n0)` rows), as in the full map.
+fn phase_b_from_csv(
+    o: &Options,
+    design: &Design,
+    design_b: &Design,
+    path: &Path,
+    work: &Path,
+) -> support::Result<usize> {
+    let mut rows = read_map(path)?;
+    let probes: Vec<(usize, f64, f64, f64)> = rows
+        .iter()
+        .filter(|r| r[4] == 0.0)
+        .map(|r| {
+            let level = rows
+                .iter()
+                .filter(|q| q[0] == r[0] && q[1] == r[1])
+                .fold(0.0f64, |m, q| m.max(q[12]));
+            (r[0] as usize, r[1], r[2], level.max(0.1))
+        })
+        .collect();
+    let dir = work.join(format!(
+        "attractors_from_csv_v2_{}_{}",
+        design_b.transient_periods, design_b.max_periods
+    ));
+    #[derive(Serialize)]
+    struct Params<'a> {
+        design: &'a Design,
+        points: &'a [(usize, f64, f64, f64)],
+    }
+    let sweep_b = Sweep::new("disk_symmetry_map/attractors_from_csv", probes.len(), 2018)?
+        .with_params(&Params {
+            design: design_b,
+            points: &probes,
+        })?;
+    eprintln!(
+        "phase B from {}: {} unstable points × {} starts, settle {},{} → {}",
+        path.display(),
+        probes.len(),
+        design_b.random_starts + design_b.perturbed_starts.len(),
+        design_b.transient_periods,
+        design_b.max_periods,
+        dir.display()
+    );
+    if !o.plot_only {
+        let rep = run_sweep(o, &sweep_b, &dir, |id, rng| {
+            let (nd, load, ratio, level) = probes[id];
+            let one = Design {
+                nds: vec![nd],
+                loads: vec![load],
+                ratios: vec![ratio],
+                ..design.clone()
+            };
+            let shot = Instant::now();
+            let l = line(&one, nd, load)?;
+            let shoot_s = shot.elapsed().as_secs_f64();
+            let probe = Probe {
+                nd,
+                load,
+                ratio,
+                level,
+                y_sym: l.points[0].y0.clone(),
+            };
+            let a = attractors(design_b, &probe, rng);
+            eprintln!(
+                "  {} ND n0 = {} ratio {:.2}: {} attractors ({} symmetric, {} broken, {} non-periodic; max localisation {:.4}) shooting {:.1} s, starts {:.1} s",
+                a.nd, a.load, a.ratio, a.distinct, a.symmetric, a.broken, a.nonperiodic, a.max_localisation, shoot_s, a.seconds
+            );
+            Ok(a)
+        })?;
+        eprintln!(
+            "phase B: {} computed, {} already done, {:.1} s",
+            rep.computed, rep.already_done, rep.seconds
+        );
+    }
+    let found: Vec<Attractors> = records::<Attractors>(&dir)?
+        .into_iter()
+        .map(|r| r.1)
+        .collect();
+    for row in rows.iter_mut().filter(|r| r[4] == 0.0) {
+        set_attractors(
+            row,
+            find_attractors(&found, row[0] as usize, row[1], row[2]),
+        );
+    }
+    write_map(o, design, &rows)?;
+    // one row per start
+    let classes = ["symmetric", "broken", "nonperiodic", "failed"];
+    let mut starts = Vec::new();
+    for a in &found {
+        for (i, e) in a.ends.iter().enumerate() {
+            starts.push([
+                a.nd as f64,
+                a.load,
+                a.ratio,
+                i as f64,
+                classes.iter().position(|c| *c == e.class).unwrap_or(3) as f64,
+                e.periods.map_or(f64::NAN, |k| k as f64),
+                e.signature.first().copied().unwrap_or(f64::NAN),
+                e.localisation,
+                e.return_distance,
+                e.return_k as f64,
+                e.return_rate,
+                e.zero_one,
+                e.lyapunov,
+                design_b.transient_periods as f64,
+                design_b.max_periods as f64,
+            ]);
+        }
+    }
+    let csv = o.out.join("disk_symmetry_map_attractors.csv");
+    support::write_csv(
+        &csv,
+        &[
+            "nd",
+            "n0",
+            "ratio",
+            "start",
+            "class",
+            "periods",
+            "max_blade_amplitude",
+            "localisation",
+            "return_distance",
+            "return_k",
+            "return_rate",
+            "zero_one_k",
+            "lyapunov",
+            "transient_periods",
+            "max_periods",
+        ],
+        &starts,
+    )?;
+    println!(
+        "wrote {} (class 0 symmetric, 1 broken, 2 non-periodic, 3 failed)",
+        csv.display()
+    );
+    Ok(found.len())
+}
+
+/// The windows of `--refine`: `(nd, n0, first ratio, last ratio)`, ±0.02
+/// around the isolated 2-ND unstable grid points of the committed map
+/// (n0 = 3: 0.87; 4: 0.91–0.93; 6: 1.01; 8: 1.05), step [`REFINE_STEP`].
+const REFINE: [(usize, f64, f64, f64); 4] = [
+    (2, 3.0, 0.85, 0.89),
+    (2, 4.0, 0.89, 0.95),
+    (2, 6.0, 0.99, 1.03),
+    (2, 8.0, 1.03, 1.07),
+];
+const REFINE_STEP: f64 = 0.002;
+
+/// Phase A on the [`REFINE`] windows: CSV rows as the map's first 13
+/// columns, the stability changes (linear interpolation of the margin
+/// `max |μ|, q ≠ 0` through 1) printed as JSON lines, and a margin plot.
+fn refine(o: &Options, design: &Design, work: &Path) -> support::Result<()> {
+    let windows: Vec<Design> = REFINE
+        .iter()
+        .map(|&(nd, load, lo, hi)| {
+            let n = ((hi - lo) / REFINE_STEP).round() as usize;
+            Design {
+                nds: vec![nd],
+                loads: vec![load],
+                // ratios on a clean grid of thousandths
+                ratios: (0..=n)
+                    .map(|i| ((lo / REFINE_STEP).round() + i as f64) * REFINE_STEP)
+                    .map(|r| (r * 1e6).round() / 1e6)
+                    .collect(),
+                ..design.clone()
+            }
+        })
+        .collect();
+    let dir = work.join("refine");
+    let sweep_r =
+        Sweep::new("disk_symmetry_map/refine", windows.len(), 2018)?.with_params(&windows)?;
+    eprintln!(
+        "refine: {} windows, step {REFINE_STEP} → {}",
+        windows.len(),
+        dir.display()
+    );
+    if !o.plot_only {
+        let rep = run_sweep(o, &sweep_r, &dir, |id, _| {
+            let w = &windows[id];
+            Ok(line(w, w.nds[0], w.loads[0])?)
+        })?;
+        eprintln!(
+            "refine: {} computed, {} already done, {:.1} s",
+            rep.computed, rep.already_done, rep.seconds
+        );
+    }
+    let done: Vec<(usize, Line)> = records(&dir)?;
+    let mut rows = Vec::new();
+    let mut fig = Figure::new(1, 1).size(900, 600).title(
+        "Tuned disk, 2 ND: margin of the symmetric orbit on the refined windows (step 0.002)",
+    );
+    let mut panel = Panel::new("isolated symmetry-breaking windows of the map")
+        .x_label("excitation frequency ω/Ω_2ND,open")
+        .y_label("largest |μ| with wavenumber q ≠ 0")
+        .x_range(0.84, 1.08)
+        .legend(Legend::UpperLeft);
+    for (i, (_, l)) in done.iter().enumerate() {
+        for p in &l.points {
+            rows.push(point_row(l.nd, l.load, p));
+        }
+        let pts: Vec<(f64, f64)> = l
+            .points
+            .iter()
+            .map(|p| {
+                (
+                    p.ratio,
+                    if p.converged {
+                        p.max_abs_mu_q
+                    } else {
+                        f64::NAN
+                    },
+                )
+            })
+            .collect();
+        panel.push(
+            Series::line(pts.clone())
+                .color_index(i)
+                .label(format!("n0 = {}", l.load)),
+        );
+        panel.push(Series::scatter(pts, 3).color_index(i));
+        // stability changes
+        for w in l.points.windows(2) {
+            let (a, b) = (&w[0], &w[1]);
+            if a.converged && b.converged && a.stable != b.stable {
+                let (ma, mb) = (a.max_abs_mu_q.ln(), b.max_abs_mu_q.ln());
+                let at = if (mb - ma).abs() > 0.0 {
+                    a.ratio + (b.ratio - a.ratio) * (-ma) / (mb - ma)
+                } else {
+                    0.5 * (a.ratio + b.ratio)
+                };
+                let u = if a.stable { b } else { a };
+                println!(
+                    "{{\"nd\": {}, \"n0\": {}, \"change\": \"{}\", \"between\": [{}, {}], \"ratio\": {:.5}, \"q\": {}, \"code\": {}, \"mu\": [{:.4}, {:.4}]}}",
+                    l.nd,
+                    l.load,
+                    if a.stable { "loses" } else { "regains" },
+                    a.ratio,
+                    b.ratio,
+                    at,
+                    u.q,
+                    u.code,
+                    u.mu.0,
+                    u.mu.1
+                );
+            }
+        }
+    }
+    panel.push(Series::hline(1.0).dashed());
+    fig.push(panel);
+    let csv = o.out.join("disk_symmetry_map_refined.csv");
+    support::write_csv(&csv, &HEADER[..ATTRACTOR_COLS], &rows)?;
+    println!("wrote {}", csv.display());
+    let png = o.out.join("disk_symmetry_map_refined.png");
+    fig.save(&png)?;
+    println!("wrote {}", png.display());
+    let points: usize = done.iter().map(|(_, l)| l.points.len()).sum();
+    let secs: f64 = done
+        .iter()
+        .flat_map(|(_, l)| l.points.iter().map(|p| p.seconds))
+        .fold(0.0, |s, x| s + x);
+    println!(
+        "{{\"example\": \"disk_symmetry_map\", \"refine\": true, \"points\": {points}, \"orbit_s_per_point\": {:.3}}}",
+        secs / points.max(1) as f64
+    );
+    Ok(())
+}
+
 const CODE_NAMES: [&str; 6] = [
     "stable",
     "fold (μ → +1, q ∈ {0, k})",
@@ -885,65 +1339,89 @@ const CODE_COLORS: [RGBColor; 6] = [
     RGBColor(160, 160, 160),
 ];
 
+/// The columns of `disk_symmetry_map.csv`.
+const HEADER: [&str; 18] = [
+    "nd",
+    "n0",
+    "ratio",
+    "converged",
+    "stable",
+    "max_abs_nu",
+    "max_abs_mu_q",
+    "code",
+    "q",
+    "arg_nu",
+    "mu_re",
+    "mu_im",
+    "amplitude",
+    "attractors",
+    "symmetric",
+    "broken",
+    "nonperiodic",
+    "max_localisation",
+];
+/// The first attractor column of [`HEADER`].
+const ATTRACTOR_COLS: usize = 13;
+
+/// A phase-A point as the first [`ATTRACTOR_COLS`] columns of a CSV row.
+fn point_row(nd: usize, load: f64, p: &Point) -> [f64; ATTRACTOR_COLS] {
+    [
+        nd as f64,
+        load,
+        p.ratio,
+        f64::from(u8::from(p.converged)),
+        f64::from(u8::from(p.stable)),
+        p.max_abs_nu,
+        p.max_abs_mu_q,
+        f64::from(p.code),
+        p.q as f64,
+        p.arg_nu,
+        p.mu.0,
+        p.mu.1,
+        p.amplitude,
+    ]
+}
+
+/// Writes the attractor columns of `a` (NaN without) into `row`.
+fn set_attractors(row: &mut [f64; 18], a: Option<&Attractors>) {
+    row[ATTRACTOR_COLS..].copy_from_slice(&[
+        a.map_or(f64::NAN, |a| a.distinct as f64),
+        a.map_or(f64::NAN, |a| a.symmetric as f64),
+        a.map_or(f64::NAN, |a| a.broken as f64),
+        a.map_or(f64::NAN, |a| a.nonperiodic as f64),
+        a.map_or(f64::NAN, |a| a.max_localisation),
+    ]);
+}
+
+fn find_attractors(found: &[Attractors], nd: usize, load: f64, ratio: f64) -> Option<&Attractors> {
+    found
+        .iter()
+        .find(|a| a.nd == nd && a.load == load && (a.ratio - ratio).abs() < 1e-9)
+}
+
 fn outputs(
     o: &Options,
     design: &Design,
     lines: &[(usize, Line)],
     found: &[Attractors],
 ) -> support::Result<()> {
-    let att = |nd: usize, load: f64, ratio: f64| {
-        found
-            .iter()
-            .find(|a| a.nd == nd && a.load == load && (a.ratio - ratio).abs() < 1e-9)
-    };
     let mut rows = Vec::new();
     for (_, l) in lines {
         for p in &l.points {
-            let a = att(l.nd, l.load, p.ratio);
-            rows.push([
-                l.nd as f64,
-                l.load,
-                p.ratio,
-                f64::from(u8::from(p.converged)),
-                f64::from(u8::from(p.stable)),
-                p.max_abs_nu,
-                p.max_abs_mu_q,
-                f64::from(p.code),
-                p.q as f64,
-                p.arg_nu,
-                p.mu.0,
-                p.mu.1,
-                p.amplitude,
-                a.map_or(f64::NAN, |a| a.distinct as f64),
-                a.map_or(f64::NAN, |a| a.symmetric as f64),
-                a.map_or(f64::NAN, |a| a.broken as f64),
-                a.map_or(f64::NAN, |a| a.nonperiodic as f64),
-                a.map_or(f64::NAN, |a| a.max_localisation),
-            ]);
+            let mut row = [0.0; 18];
+            row[..ATTRACTOR_COLS].copy_from_slice(&point_row(l.nd, l.load, p));
+            set_attractors(&mut row, find_attractors(found, l.nd, l.load, p.ratio));
+            rows.push(row);
         }
     }
-    let header = [
-        "nd",
-        "n0",
-        "ratio",
-        "converged",
-        "stable",
-        "max_abs_nu",
-        "max_abs_mu_q",
-        "code",
-        "q",
-        "arg_nu",
-        "mu_re",
-        "mu_im",
-        "amplitude",
-        "attractors",
-        "symmetric",
-        "broken",
-        "nonperiodic",
-        "max_localisation",
-    ];
+    write_map(o, design, &rows)
+}
+
+/// The map CSV and PNG from its rows.
+fn write_map(o: &Options, design: &Design, rows: &[[f64; 18]]) -> support::Result<()> {
+    let header = HEADER;
     let csv = o.out.join("disk_symmetry_map.csv");
-    support::write_csv(&csv, &header, &rows)?;
+    support::write_csv(&csv, &header, rows)?;
     println!("wrote {}", csv.display());
     let mut fig = Figure::new(2, design.nds.len())
         .size(700 * design.nds.len() as u32, 1150)
