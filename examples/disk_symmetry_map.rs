@@ -44,8 +44,19 @@
 //!   4 symmetry breaking, 5 not converged), q, arg_nu, mu_re, mu_im,
 //!   amplitude, attractors, symmetric, broken, nonperiodic, max_localisation`.
 //!
+//! * `disk_symmetry_map_attractors.csv` (with `--unstable-from`) — one row
+//!   per start: class, period, localisation, the periodicity test's bound
+//!   (stroboscopic return distance `d`, its `k`, its decay rate per period),
+//!   the 0–1 test `K` and (one end per distinct attractor) the largest
+//!   Lyapunov exponent with the uniform mode projected out;
+//! * `disk_symmetry_map_refined.{csv,png}` (with `--refine`) — phase A on
+//!   step-0.002 windows around the isolated 2-ND unstable points, and where
+//!   the orbit loses and regains stability (stdout JSON lines).
+//!
 //! ```text
 //! RAYON_NUM_THREADS=2 cargo run --release --example disk_symmetry_map -- --threads --out docs/figures
+//! RAYON_NUM_THREADS=2 cargo run --release --example disk_symmetry_map -- --unstable-from docs/figures/disk_symmetry_map.csv --settle 300,300 --threads --out docs/figures
+//! RAYON_NUM_THREADS=2 cargo run --release --example disk_symmetry_map -- --refine --threads --out docs/figures
 //! cargo run --release --example disk_symmetry_map -- --quick   # coarse grid, smoke test
 //! ```
 
@@ -429,30 +440,31 @@ struct End {
     periods: Option<usize>,
     /// Sorted blade amplitudes over the last period(s).
     signature: Vec<f64>,
+    #[serde(deserialize_with = "null_as_nan")]
     localisation: f64,
     /// The periodicity test with its bound, at the last stroboscopic sample
     /// `n`: `d = min_{k ≤ 8} max_{m < k} max_i |y_{n−m,i} − y_{n−m−k,i}| / s_i`
     /// (`s_i` = max |y_i| over the run; the test of `steady_state`, periodic
     /// iff `d ≤ steady_tol`), and the `k` of that minimum.
-    #[serde(default)]
+    #[serde(default = "nan", deserialize_with = "null_as_nan")]
     return_distance: f64,
     #[serde(default)]
     return_k: usize,
     /// `ln(d_end / d_mid) / (n_end − n_mid)`: the decay rate per period of
     /// that distance over the second half of the steady-state run (< 0: the
     /// run is converging to a period-`k` orbit, a slow transient).
-    #[serde(default)]
+    #[serde(default = "nan", deserialize_with = "null_as_nan")]
     return_rate: f64,
     /// The 0–1 test `K` (Gottwald & Melbourne) on the stroboscopic samples of
     /// blade 0's displacement over the steady-state run (NaN for periodic
     /// ends): ≈ 0 regular (quasi-periodic), ≈ 1 chaotic.
-    #[serde(default = "nan")]
+    #[serde(default = "nan", deserialize_with = "null_as_nan")]
     zero_one: f64,
     /// Largest Lyapunov exponent per unit time with the uniform (0-ND)
     /// directions projected out (`analysis::chaos`), from the end state;
     /// computed for one representative end of each distinct attractor, NaN
     /// for the others.
-    #[serde(default = "nan")]
+    #[serde(default = "nan", deserialize_with = "null_as_nan")]
     lyapunov: f64,
     /// `(t, y)` at the end of the run (not recorded).
     #[serde(skip)]
@@ -461,6 +473,11 @@ struct End {
 
 fn nan() -> f64 {
     f64::NAN
+}
+
+/// serde_json writes a non-finite `f64` as `null`: read it back as NaN.
+fn null_as_nan<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
 }
 
 /// Lyapunov runs: periods averaged, transient periods, Dopri5 rtol.
@@ -620,7 +637,7 @@ fn return_distance(samples: &[Vec<f64>], scale: &[f64], n: usize) -> (f64, usize
                 .zip(scale)
                 .fold(m, |m, ((x, y), s)| m.max((x - y).abs() / (s + 1e-300)))
         });
-        if !(d >= best.0) {
+        if best.0.is_nan() || d < best.0 {
             best = (d, k);
         }
     }
