@@ -23,7 +23,17 @@
 //! ```text
 //! cargo run --release --example disk_model_forms -- --out docs/figures
 //! cargo run --release --example disk_model_forms -- --quick   # coarse, ~1/10 of the time
+//! cargo run --release --example disk_model_forms -- --out docs/figures --only sweep1:0.49,sweep1:0.7 --form jenkins
+//! cargo run --release --example disk_model_forms -- --diagnose sweep1:0.49,sweep1:0.7
 //! ```
+//!
+//! `--only LIST` reruns only the runs picked (`sweepND:RATIO`, `caseND:RATIO`;
+//! pulses; `--form preset|kappa0|jenkins` to narrow) and replaces their rows
+//! in the existing CSV files (figures not redrawn). `--diagnose LIST` repeats
+//! Jenkins runs and prints every dissipation sample below −10⁻¹² with the
+//! contact's mode, force, slip guard `m·ṡ` on the sample and on an accurately
+//! integrated state, the switches nearby, and an energy audit of the window,
+//! at the study's tolerances and at rtol 10⁻¹⁰ (nothing written).
 
 mod support;
 
@@ -97,11 +107,305 @@ fn save(cli: &Cli, file: &str, runs: &[Measured]) -> support::Result<()> {
     Ok(())
 }
 
+/// `--only` / `--diagnose` entries: `sweep1:0.49` (sweep, ND, ratio) or
+/// `case2:0.56` (case table, ND, ratio); pulses, every form unless `--form`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Pick {
+    sweep: bool,
+    nd: usize,
+    ratio: f64,
+}
+
+impl Pick {
+    fn parse(s: &str) -> support::Result<Self> {
+        let bad = || format!("`{s}`: expected sweepND:RATIO or caseND:RATIO, e.g. sweep1:0.49");
+        let (head, ratio) = s.trim().split_once(':').ok_or_else(bad)?;
+        let (sweep, nd) = if let Some(nd) = head.strip_prefix("sweep") {
+            (true, nd)
+        } else if let Some(nd) = head.strip_prefix("case") {
+            (false, nd)
+        } else {
+            return Err(bad().into());
+        };
+        let nd = match nd {
+            "1" => 1,
+            "2" => 2,
+            _ => return Err(bad().into()),
+        };
+        let ratio: f64 = ratio.parse().map_err(|_| bad())?;
+        if !(ratio.is_finite() && ratio > 0.0) {
+            return Err(bad().into());
+        }
+        Ok(Self {
+            sweep,
+            nd,
+            ratio: (ratio * 1e6).round() / 1e6,
+        })
+    }
+    /// Whether the job is this pick (pulses, the study's Ω_ref and transient).
+    fn matches(&self, j: &Job, sweep: bool) -> bool {
+        self.sweep == sweep
+            && j.forcing == Forcing::Pulses
+            && j.nd == self.nd
+            && (j.ratio - self.ratio).abs() < 1e-9
+            && (j.reference - stickslip::presets::omega_nd_open(j.nd)).abs() < 1e-12
+            && j.transient_scale == 1.0
+    }
+}
+
+/// The example's own options (the rest goes to [`Cli`]).
+#[derive(Debug, Default)]
+struct Selection {
+    only: Option<Vec<Pick>>,
+    diagnose: Option<Vec<Pick>>,
+    form: Option<Form>,
+}
+
+const USAGE: &str = "selection:\n  \
+    --only LIST      only these runs, e.g. sweep1:0.49,sweep1:0.7,case2:0.56 (pulses, the\n                   \
+                     study's Ω_ref and transient); their rows in the existing CSV files\n                   \
+                     are replaced, the other rows kept; figures not redrawn\n  \
+    --form F         with --only: this form only (preset, kappa0, jenkins)\n  \
+    --diagnose LIST  Jenkins runs: every dissipation sample below −1e-12 examined (mode,\n                   \
+                     guard on the sample and on an accurately integrated state, switches\n                   \
+                     nearby), at the study's tolerances and at rtol 1e-10; nothing written";
+
+fn split_args(args: Vec<String>) -> support::Result<(Selection, Vec<String>)> {
+    let mut sel = Selection::default();
+    let mut rest = Vec::new();
+    let mut it = args.into_iter();
+    while let Some(a) = it.next() {
+        let mut value = || {
+            it.next()
+                .ok_or_else(|| format!("{a} needs a value\n\n{USAGE}"))
+        };
+        match a.as_str() {
+            "--only" => {
+                sel.only = Some(
+                    value()?
+                        .split(',')
+                        .map(Pick::parse)
+                        .collect::<support::Result<_>>()?,
+                );
+            }
+            "--diagnose" => {
+                sel.diagnose = Some(
+                    value()?
+                        .split(',')
+                        .map(Pick::parse)
+                        .collect::<support::Result<_>>()?,
+                );
+            }
+            "--form" => {
+                sel.form = Some(match value()?.as_str() {
+                    "preset" => Form::Preset,
+                    "kappa0" => Form::NoResidual,
+                    "jenkins" => Form::Jenkins,
+                    o => return Err(format!("--form: preset, kappa0 or jenkins, not `{o}`").into()),
+                });
+            }
+            "-h" | "--help" => {
+                rest.push(a);
+                println!("{USAGE}\n");
+            }
+            _ => rest.push(a),
+        }
+    }
+    if sel.form.is_some() && sel.only.is_none() {
+        return Err("--form needs --only".into());
+    }
+    if sel.only.is_some() && sel.diagnose.is_some() {
+        return Err("--only and --diagnose exclude each other".into());
+    }
+    Ok((sel, rest))
+}
+
+/// `--diagnose`: the Jenkins runs picked, at the study's tolerances and tighter.
+fn diagnose(picks: &[Pick], case_len: &Lengths, sweep_len: &Lengths) -> support::Result<()> {
+    for p in picks {
+        let job = Job::new(Form::Jenkins, Forcing::Pulses, p.nd, p.ratio);
+        let len = if p.sweep { sweep_len } else { case_len };
+        for (rtol, atol) in [(1e-7, 1e-9), (1e-10, 1e-12)] {
+            let start = std::time::Instant::now();
+            let tol = stickslip::integrate::Tolerances::new(rtol, atol)?;
+            let dg = model_forms::diagnose_jenkins(job, len, tol)?;
+            println!(
+                "{} {} ND ratio {} at rtol {rtol:e}, atol {atol:e}: min sample {:.3e} (rerun {:.3e}), \
+                 {} samples below −1e-12, {} mode switches in the window, slipping at the window \
+                 start {} → {} after consistent_modes, energy audit W_in − W_visc − ΔE = {:.6e} \
+                 against Σ sampled dissipation {:.6e} (difference {:.3e}; breakaway jumps {:.6e}), {:.1} s",
+                if p.sweep { "sweep" } else { "case" },
+                p.nd,
+                p.ratio,
+                dg.min_rate,
+                dg.rerun_min_rate,
+                dg.negatives.len(),
+                dg.switches,
+                dg.slipping_at_start.0,
+                dg.slipping_at_start.1,
+                dg.audit.0,
+                dg.audit.1,
+                dg.audit.0 - dg.audit.1,
+                dg.audit.2,
+                start.elapsed().as_secs_f64()
+            );
+            for s in &dg.negatives {
+                println!(
+                    "  t = {:.9} contact {:2} mode {:+} λ = {:+.6} u̇ = {:+.6e} λṡ = {:+.3e} \
+                     guard m·ṡ = {:+.3e}; step [{:.9}, {:.9}], accurate m·ṡ at t = {:+.3e} \
+                     (rtol 1e-12: {:+.3e}); own switches before/after {:?}/{:?}; others within \
+                     a sample: {:?}",
+                    s.t,
+                    s.contact,
+                    s.mode,
+                    s.force,
+                    s.u_dot,
+                    s.rate,
+                    s.guard,
+                    s.step.0,
+                    s.step.1,
+                    s.accurate_guard[0],
+                    s.accurate_guard[1],
+                    s.switches.0,
+                    s.switches.1,
+                    s.others
+                );
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The case-table runs: (a)–(d), every form, 1 and 2 ND; the 2-ND cases of
+/// the preset at the printed Ω_2ND; the Jenkins convergence check.
+fn case_jobs() -> Vec<Job> {
+    let mut jobs = Vec::new();
+    for form in Form::ALL {
+        for nd in [1, 2] {
+            for &(_, r) in &CASES {
+                jobs.push(Job {
+                    lyapunov: true,
+                    ..Job::new(form, Forcing::Pulses, nd, r)
+                });
+            }
+        }
+    }
+    for &(_, r) in &CASES {
+        jobs.push(Job {
+            reference: OMEGA_2ND_PRINTED,
+            ..Job::new(Form::Preset, Forcing::Pulses, 2, r)
+        });
+    }
+    // convergence check of the symmetry-broken Jenkins disk: 3× the transient
+    for r in [0.78, 0.56] {
+        jobs.push(Job {
+            transient_scale: 3.0,
+            ..Job::new(Form::Jenkins, Forcing::Pulses, 1, r)
+        });
+    }
+    jobs
+}
+
+/// The sweep runs: every form, 1 and 2 ND, pulses; the preset and κ = 0
+/// forms under the pure sine, 1 ND.
+fn sweep_jobs(quick: bool) -> Vec<Job> {
+    let mut jobs = Vec::new();
+    for form in Form::ALL {
+        for nd in [1, 2] {
+            for r in sweep_grid(cli.quick, nd) {
+                jobs.push(Job::new(form, Forcing::Pulses, nd, r));
+            }
+        }
+    }
+    for form in [Form::Preset, Form::NoResidual] {
+        for r in sweep_grid(cli.quick, 1) {
+            jobs.push(Job::new(form, Forcing::Sine, 1, r));
+        }
+    }
+    jobs
+}
+
+/// `--only`: the picked runs of the study (of `form` only, if given); their
+/// rows in the existing CSV files are replaced (same form, forcing, ND,
+/// ratio, Ω_ref and transient scale), the other rows kept.
+fn run_only(
+    cli: &Cli,
+    picks: &[Pick],
+    form: Option<Form>,
+    case_len: &Lengths,
+    sweep_len: &Lengths,
+) -> support::Result<()> {
+    let keep = |j: &Job, sweep: bool| {
+        form.is_none_or(|f| f == j.form) && picks.iter().any(|p| p.matches(j, sweep))
+    };
+    for (sweep, file) in [
+        (false, "disk_model_forms_cases.csv"),
+        (true, "disk_model_forms_sweep.csv"),
+    ] {
+        let jobs: Vec<Job> = if sweep {
+            sweep_jobs(cli.quick)
+        } else {
+            case_jobs()
+        }
+        .into_iter()
+        .filter(|j| keep(j, sweep))
+        .collect();
+        if jobs.is_empty() {
+            continue;
+        }
+        let len = if sweep { sweep_len } else { case_len };
+        let runs = run_all(jobs, len, if sweep { "sweep runs" } else { "case runs" })?;
+        let path = cli.path(file);
+        let mut rows = read_rows(&path, &model_forms::HEADER)?;
+        // key: form, forcing, nd, ratio, reference_omega, transient_scale
+        let key = |r: &[f64]| [r[0], r[1], r[2], r[3], r[4], r[15]];
+        for m in &runs {
+            let new = m.row();
+            match rows.iter_mut().find(|r| key(r) == key(&new)) {
+                Some(r) => *r = new,
+                None => rows.push(new),
+            }
+        }
+        cli.save_csv(file, &model_forms::HEADER, &rows)?;
+    }
+    Ok(())
+}
+
+/// Rows of an existing output CSV with this header (none if there is no file).
+fn read_rows(path: &std::path::Path, header: &[&str]) -> support::Result<Vec<Vec<f64>>> {
+    if !path.exists() {
+        return Ok(Vec::new());
+    }
+    let mut r = csv::Reader::from_path(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let found: Vec<String> = r
+        .headers()
+        .map_err(|e| format!("{}: {e}", path.display()))?
+        .iter()
+        .map(str::to_owned)
+        .collect();
+    if found != header {
+        return Err(format!("{}: another header ({})", path.display(), found.join(",")).into());
+    }
+    let mut rows = Vec::new();
+    for (i, rec) in r.records().enumerate() {
+        let rec = rec.map_err(|e| format!("{}: {e}", path.display()))?;
+        let row = rec
+            .iter()
+            .map(|v| v.parse::<f64>())
+            .collect::<Result<Vec<f64>, _>>()
+            .map_err(|e| format!("{}: row {i}: {e}", path.display()))?;
+        rows.push(row);
+    }
+    Ok(rows)
+}
+
 fn run() -> support::Result<()> {
-    let Some(cli) = Cli::from_env(
+    let (sel, rest) = split_args(std::env::args().skip(1).collect())?;
+    let Some(cli) = Cli::parse(
         "disk_model_forms",
         "Model-form study of the 30-blade disk: preset LuGre, κ = 0, Jenkins; cases (a)–(d), \
          sweep, printed Ω_2ND, pure-sine forcing.",
+        rest,
     )?
     else {
         return Ok(());
@@ -145,32 +449,13 @@ fn run() -> support::Result<()> {
             },
         )
     };
-    // cases (a)–(d), every form, 1 and 2 ND; the 2-ND cases of the preset at
-    // the printed Ω_2ND
-    let mut jobs = Vec::new();
-    for form in Form::ALL {
-        for nd in [1, 2] {
-            for &(_, r) in &CASES {
-                jobs.push(Job {
-                    lyapunov: true,
-                    ..Job::new(form, Forcing::Pulses, nd, r)
-                });
-            }
-        }
+    if let Some(picks) = &sel.diagnose {
+        return diagnose(picks, &case_len, &sweep_len);
     }
-    for &(_, r) in &CASES {
-        jobs.push(Job {
-            reference: OMEGA_2ND_PRINTED,
-            ..Job::new(Form::Preset, Forcing::Pulses, 2, r)
-        });
+    if let Some(picks) = &sel.only {
+        return run_only(&cli, picks, sel.form, &case_len, &sweep_len);
     }
-    // convergence check of the symmetry-broken Jenkins disk: 3× the transient
-    for r in [0.78, 0.56] {
-        jobs.push(Job {
-            transient_scale: 3.0,
-            ..Job::new(Form::Jenkins, Forcing::Pulses, 1, r)
-        });
-    }
+    let mut jobs = case_jobs();
     // Jenkins first: the slowest
     jobs.sort_by_key(|j| {
         (
@@ -200,19 +485,7 @@ fn run() -> support::Result<()> {
     save(&cli, "disk_model_forms_cases.csv", &cases)?;
     print_cases(&cases);
 
-    let mut jobs = Vec::new();
-    for form in Form::ALL {
-        for nd in [1, 2] {
-            for r in sweep_grid(cli.quick, nd) {
-                jobs.push(Job::new(form, Forcing::Pulses, nd, r));
-            }
-        }
-    }
-    for form in [Form::Preset, Form::NoResidual] {
-        for r in sweep_grid(cli.quick, 1) {
-            jobs.push(Job::new(form, Forcing::Sine, 1, r));
-        }
-    }
+    let mut jobs = sweep_jobs(cli.quick);
     jobs.sort_by_key(|j| (j.form != Form::Jenkins, (1e3 * (1.0 - j.ratio)) as i64));
     let mut sweep = run_all(jobs, &sweep_len, "sweeps")?;
     sweep.sort_by(|a, b| {

@@ -637,6 +637,10 @@ impl OdeSystem for Dip {
     fn is_mode_entry(&self, i: usize) -> bool {
         i >= 2
     }
+    // p dips physically (ε < 0: p = 16(t − ½)⁴ + ε < 0 near t = ½)
+    fn guard_dips_are_physical(&self, k: usize) -> bool {
+        k == 0
+    }
 }
 
 fn dip_switches(eps: f64, t1: f64) -> Vec<(usize, f64)> {
@@ -681,7 +685,6 @@ fn a_guard_crossing_after_a_spurious_dip_of_the_interpolant_switches_on_time() {
 }
 
 #[test]
-#[ignore = "known gap: the dip probe (driver PROBE_DIPS) is off, it over-switches the set-valued belt"]
 fn a_real_dip_behind_an_early_interpolant_root_is_located() {
     // ε = −0.01: p < 0 on |t − ½| < (0.01/16)^{1/4} = 0.158…, so guard 0
     // falls through zero at t = ½ − (0.01/16)^{1/4}; the interpolant puts its

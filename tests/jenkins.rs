@@ -659,7 +659,6 @@ fn stiff_jenkins_belt_breaks_away_early_by_a_stick_time_independent_of_k_t() -> 
 }
 
 #[test]
-#[ignore = "passes only with the driver's dip probe (PROBE_DIPS), which is off: it over-switches the set-valued belt"]
 fn stribeck_jenkins_ring_slider_power_stays_non_negative_at_every_sample() -> Result<()> {
     // Physics: a Coulomb–Stribeck slider transmits λ = N g(u̇) sign, opposed to
     // its own motion while it slips (slip ends where the slider stops, ṡ = 0),

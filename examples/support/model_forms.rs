@@ -43,7 +43,9 @@ use stickslip::analysis::sliding::{stick_slip_phases, Phase, StickCriterion};
 use stickslip::analysis::steady::{steady_state, SteadyOptions};
 use stickslip::excitation::{Excitation, Harmonic, RampedHalfSine};
 use stickslip::friction::{CoulombStribeck, LuGre, MicroDamping};
-use stickslip::integrate::{solve, Dopri5, Integrator, Output, Rodas5p, SolveOptions, Tolerances};
+use stickslip::integrate::{
+    solve, Dopri5, EventSource, Integrator, Output, Rodas5p, SolveOptions, Stepper, Tolerances,
+};
 use stickslip::presets::{self, BLADES};
 use stickslip::system::{ChainParams, CyclicChain, FrictionSystem, MechanicalSystem, OdeSystem};
 
@@ -672,6 +674,237 @@ pub fn ordering(powers: &[(char, f64)]) -> String {
         .map(|(c, _)| c.to_string())
         .collect::<Vec<_>>()
         .join(" > ")
+}
+
+/// One negative dissipation sample of a Jenkins contact ([`diagnose_jenkins`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct NegativeSample {
+    /// Sample time.
+    pub t: f64,
+    /// Contact.
+    pub contact: usize,
+    /// `λ ṡ` at the sample (the dense-output state of the grid).
+    pub rate: f64,
+    /// Mode of the contact there (`±1` slip, `±½` stick).
+    pub mode: f64,
+    /// Force `λ`.
+    pub force: f64,
+    /// Contact velocity `u̇`.
+    pub u_dot: f64,
+    /// Slip guard `m ṡ` on the sample's (interpolated) state.
+    pub guard: f64,
+    /// The step of the run containing the sample.
+    pub step: (f64, f64),
+    /// `m ṡ` on the state integrated from the step's start to the sample time
+    /// exactly (modes held, no dense output), at the run's tolerances and at
+    /// `rtol 10⁻¹²`.
+    pub accurate_guard: [f64; 2],
+    /// The contact's last mode switch at or before the sample and its first after.
+    pub switches: (Option<f64>, Option<f64>),
+    /// Mode switches of the other contacts within one sample spacing: `(t, contact)`.
+    pub others: Vec<(f64, usize)>,
+}
+
+/// [`diagnose_jenkins`]'s findings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct JenkinsDiagnosis {
+    /// Smallest dissipation sample of the study's `dissipation` call.
+    pub min_rate: f64,
+    /// Smallest sample of the diagnostic rerun of the window (the same
+    /// trajectory if equal to [`Self::min_rate`]).
+    pub rerun_min_rate: f64,
+    /// Every sample below −10⁻¹².
+    pub negatives: Vec<NegativeSample>,
+    /// Contacts in slip at the window's start, before and after the
+    /// `consistent_modes` of `solve`.
+    pub slipping_at_start: (usize, usize),
+    /// Mode switches in the window.
+    pub switches: usize,
+    /// Energy audit of the window: input work − viscous loss − increase of
+    /// the mechanical and spring energy, against the sampled contact
+    /// dissipation (Simpson), and the energy of the breakaway jumps of the
+    /// rerun (stick → slip switches, `(λ₋² − λ₊²)/(2 k_t)` each).
+    pub audit: (f64, f64, f64),
+}
+
+/// Repeats the sequence of [`run`] for a Jenkins job (transient, steady-state
+/// test, `dissipation` on the study's grid) at tolerances `tol` and examines
+/// every dissipation sample below −10⁻¹²: the contact's mode, force, velocity,
+/// slip guard on the sample's state and on an accurately integrated state
+/// (no interpolation), its mode switches around the sample and the other
+/// contacts' switches nearby.
+pub fn diagnose_jenkins(job: Job, len: &Lengths, tol: Tolerances) -> Result<JenkinsDiagnosis> {
+    if job.form != Form::Jenkins || job.forcing != Forcing::Pulses {
+        return Err("diagnose_jenkins: a Jenkins job under the pulses".into());
+    }
+    let wave = RampedHalfSine::running_wave(1.0, presets::PULSE_RAMP, job.omega(), BLADES, job.nd)?;
+    let (ko, kb) = (presets::kappa_open(), presets::kappa_bonded());
+    let slider = CoulombStribeck::new(presets::stribeck()?);
+    let d = MechanicalSystem::jenkins_ring(BLADES, slider, kb - ko, wave, params(ko))?;
+    let mut integ = Dopri5::new(tol);
+    let period = TAU / job.omega();
+    let t1 = ((job.transient_scale * len.transient / period).ceil() + 1.0 / 120.0) * period;
+    let tr = solve(
+        &d,
+        &mut integ,
+        &vec![0.0; d.dim()],
+        (0.0, t1),
+        &SolveOptions::new(Output::Final),
+    )?;
+    let y1 = tr.last_state().ok_or("empty transient")?.to_vec();
+    let ss = steady_state(
+        &d,
+        &mut integ,
+        &y1,
+        t1,
+        &SteadyOptions::new(period)?
+            .tolerance(1e-4)?
+            .min_periods(2)
+            .max_periods(len.steady_periods.max(2)),
+    )?;
+    let (t2, y2) = (ss.t, ss.y.clone());
+    let window = len.record_periods as f64 * period;
+    let n = len.record_periods * len.samples_per_period;
+    let samples = n + n % 2;
+    let diss = dissipation(&d, &mut integ, &y2, t2, window, samples)?;
+    let min_rate = diss.min_rate.iter().fold(f64::INFINITY, |a, &b| a.min(b));
+    // the grid of `dissipation`
+    let h = window / samples as f64;
+    let end = t2 + window;
+    let grid: Vec<f64> = (0..=samples)
+        .map(|k| {
+            if k == samples {
+                end
+            } else {
+                (t2 + k as f64 * h).min(end)
+            }
+        })
+        .collect();
+    let traj = solve(
+        &d,
+        &mut integ,
+        &y2,
+        (t2, end),
+        &SolveOptions::new(Output::Grid(grid)).record_mode_switches(),
+    )?;
+    let steps = solve(
+        &d,
+        &mut integ,
+        &y2,
+        (t2, end),
+        &SolveOptions::new(Output::Steps),
+    )?;
+    let mode = |j: usize, y: &[f64]| d.contact_state_index(j).map_or(0.0, |s| y[s + 1]);
+    let slipping = |y: &[f64]| (0..BLADES).filter(|&j| mode(j, y).abs() == 1.0).count();
+    let mut y2c = y2.clone();
+    d.consistent_modes(t2, &mut y2c);
+    let slipping_at_start = (slipping(&y2), slipping(&y2c));
+    // guard k of the ring is contact k (every contact is a Jenkins contact)
+    let switch_times = |j: usize| -> Vec<f64> {
+        traj.events
+            .iter()
+            .filter(|e| e.source == EventSource::Guard(j))
+            .map(|e| e.t)
+            .collect()
+    };
+    // `m ṡ` at `t` integrated from step start `(ta, ya)` with the modes held
+    let accurate = |ta: f64, ya: &[f64], t: f64, j: usize, tol: Tolerances| -> Result<f64> {
+        let mut it = Dopri5::new(tol);
+        it.init(&d, ta, ya, t)?;
+        let mut guard = 0usize;
+        while it.t() < t {
+            it.step(&d)?;
+            guard += 1;
+            if guard > 1_000_000 {
+                return Err("diagnose_jenkins: accurate re-integration did not reach t".into());
+            }
+        }
+        Ok(d.guard(j, t, it.state()))
+    };
+    let mut rerun_min_rate = f64::INFINITY;
+    let mut negatives = Vec::new();
+    for (t, y) in traj.iter() {
+        for j in 0..BLADES {
+            let p = d.contact_dissipation(j, t, y);
+            rerun_min_rate = rerun_min_rate.min(p);
+            if p >= -1e-12 {
+                continue;
+            }
+            let times = steps.times();
+            let i = times.partition_point(|&s| s < t).clamp(1, times.len() - 1);
+            let (ta, ya) = (times[i - 1], steps.state(i - 1));
+            let sw = switch_times(j);
+            let others = traj
+                .events
+                .iter()
+                .filter_map(|e| match e.source {
+                    EventSource::Guard(k) if k != j && (e.t - t).abs() <= h => Some((e.t, k)),
+                    _ => None,
+                })
+                .collect();
+            negatives.push(NegativeSample {
+                t,
+                contact: j,
+                rate: p,
+                mode: mode(j, y),
+                force: d.contact_force(j, t, y),
+                u_dot: d.relative_velocity(j, y),
+                guard: d.guard(j, t, y),
+                step: (ta, times[i]),
+                accurate_guard: [
+                    accurate(ta, ya, t, j, tol)?,
+                    accurate(ta, ya, t, j, Tolerances::new(1e-12, 1e-14)?)?,
+                ],
+                switches: (
+                    sw.iter().rev().find(|&&s| s <= t).copied(),
+                    sw.iter().find(|&&s| s > t).copied(),
+                ),
+                others,
+            });
+        }
+    }
+    let (e0, e1) = (traj.state(0), traj.last_state().ok_or("empty window")?);
+    let stored = |y: &[f64]| {
+        d.mechanical_energy(y)
+            + (0..BLADES)
+                .map(|j| {
+                    let lam = d.contact_force(j, end, y);
+                    lam * lam / (2.0 * (kb - ko))
+                })
+                .sum::<f64>()
+    };
+    // breakaway jumps (stick → slip): the spring drops from N f_s to N g(u̇)
+    // at once, `(λ₋² − λ₊²)/(2 k_t)` dissipated in no time, which no sample
+    // of `λ ṡ` sees
+    let mut jumps = 0.0;
+    for e in &traj.events {
+        if let EventSource::Guard(j) = e.source {
+            if mode(j, &e.y).abs() != 1.0 {
+                let before = d.contact_force(j, e.t, &e.y);
+                let mut y = e.y.clone();
+                d.switch_mode(j, e.t, &mut y);
+                let after = d.contact_force(j, e.t, &y);
+                jumps += (before * before - after * after) / (2.0 * (kb - ko));
+            }
+        }
+    }
+    let audit = (
+        diss.input_work - diss.viscous - (stored(e1) - stored(e0)),
+        diss.energy.iter().sum(),
+        jumps,
+    );
+    Ok(JenkinsDiagnosis {
+        min_rate,
+        rerun_min_rate,
+        negatives,
+        slipping_at_start,
+        switches: traj
+            .events
+            .iter()
+            .filter(|e| matches!(e.source, EventSource::Guard(_)))
+            .count(),
+        audit,
+    })
 }
 
 #[cfg(test)]

@@ -866,12 +866,6 @@ where
     Ok(k)
 }
 
-/// Whether the deepest interpolant sample of a cut guard is checked on a
-/// retaken step (finds a real dip behind an early interpolant root). Off: on
-/// the set-valued belt (`tests/robustness.rs`) it switches on the round-off
-/// level of `u̇` near `u̇ = 0` (extra switches within 3·10⁻⁸).
-const PROBE_DIPS: bool = false;
-
 /// Consecutive steps ending in a mode switch after which [`solve`] reports
 /// [`Error::Chattering`].
 const MAX_CHATTER: usize = 10_000;
@@ -1096,7 +1090,16 @@ where
                         .iter()
                         .filter(|e| matches!(e.1, EventSource::Guard(_)) && e.0 > tc)
                         .map(|e| e.0)
-                        .chain((PROBE_DIPS && probe > tc).then_some(probe)),
+                        // the deepest interpolant sample of the cut guard, if its
+                        // dips are physical (finds a real dip behind an early
+                        // interpolant root); not for guards at the round-off level
+                        // near a switch (the set-valued belt of tests/robustness.rs
+                        // switched on noise: extra switches within 3·10⁻⁸)
+                        .chain(
+                            (probe > tc
+                                && matches!(what, Cut::Guard(k) if sys.guard_dips_are_physical(k)))
+                            .then_some(probe),
+                        ),
                 );
                 later.sort_by(f64::total_cmp);
                 deferred.extend(

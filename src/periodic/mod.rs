@@ -300,6 +300,9 @@ impl<S: OdeJacobian + ?Sized> OdeSystem for Variational<'_, S> {
     fn guard(&self, k: usize, t: f64, z: &[f64]) -> f64 {
         self.sys.guard(k, t, &z[..self.n])
     }
+    fn guard_dips_are_physical(&self, k: usize) -> bool {
+        self.sys.guard_dips_are_physical(k)
+    }
     fn consistent_modes(&self, t: f64, z: &mut [f64]) {
         self.sys.consistent_modes(t, &mut z[..self.n])
     }

@@ -1726,6 +1726,13 @@ impl<L: FrictionLaw, E: Excitation> OdeSystem for MechanicalSystem<L, E> {
     fn guard(&self, k: usize, t: f64, y: &[f64]) -> f64 {
         self.guard_impl(k, t, y)
     }
+    /// Jenkins contacts: the slip guard `m ṡ`, `ṡ = u̇ − N g'(u̇) ü/k_t`, dips
+    /// with the jumps of `ü` at other contacts' switches (docs/model.md sec. 9).
+    fn guard_dips_are_physical(&self, k: usize) -> bool {
+        self.moded
+            .get(k)
+            .is_some_and(|&j| self.kinds[j] == Kind::Jenkins)
+    }
     fn switch_mode(&self, k: usize, t: f64, y: &mut [f64]) {
         self.switch_impl(k, t, y)
     }

@@ -85,6 +85,21 @@ pub trait OdeSystem {
         1.0
     }
 
+    /// Whether guard `k` can dip below zero and back within one step for
+    /// physical reasons, well above the round-off level of the state
+    /// (default `false`). [`solve`](crate::integrate::solve) then checks the
+    /// accurate (retaken) solution where the dense output's guard lies
+    /// deepest below zero when the interpolant's first root turned out early,
+    /// so that a real dip behind an early root still ends the mode (the slip
+    /// guard `m ṡ` of a Jenkins slider, `ṡ` through `ü`, which jumps with
+    /// other contacts' switches). Guards that sit at the round-off level
+    /// right after a switch (a set-valued contact's `m u̇ ± ν`) keep `false`:
+    /// there the check would switch on noise.
+    fn guard_dips_are_physical(&self, k: usize) -> bool {
+        let _ = k;
+        false
+    }
+
     /// Applies the mode switch of guard `k` to `y` at time `t`: changes the
     /// discrete entries of the state, and may project the continuous part onto
     /// the switching surface (a correction at the level of the integration
