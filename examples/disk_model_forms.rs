@@ -312,13 +312,13 @@ fn sweep_jobs(quick: bool) -> Vec<Job> {
     let mut jobs = Vec::new();
     for form in Form::ALL {
         for nd in [1, 2] {
-            for r in sweep_grid(cli.quick, nd) {
+            for r in sweep_grid(quick, nd) {
                 jobs.push(Job::new(form, Forcing::Pulses, nd, r));
             }
         }
     }
     for form in [Form::Preset, Form::NoResidual] {
-        for r in sweep_grid(cli.quick, 1) {
+        for r in sweep_grid(quick, 1) {
             jobs.push(Job::new(form, Forcing::Sine, 1, r));
         }
     }
