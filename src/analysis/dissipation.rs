@@ -60,6 +60,12 @@ impl Dissipation {
 /// dissipation rate of every contact by composite Simpson quadrature on
 /// `samples` (even, ≥ 2) dense-output points.
 ///
+/// Energy dissipated in no time at a mode switch is **not** included: only
+/// samples of the rate are integrated. A Jenkins breakaway drops the spring
+/// force from `N f_s` to `N g(u̇)` and dissipates `(λ₋² − λ₊²)/(2 k_t)` there
+/// (docs/model.md sec. 9); add it from the run's mode switches
+/// ([`SolveOptions::record_mode_switches`]) where it matters.
+///
 /// The grid and its states, `(samples + 1)·(dim + 1)` values, must stay
 /// within [`DEFAULT_MAX_OUTPUT`]; a longer window is split into several
 /// calls (energies add up).
