@@ -40,6 +40,7 @@
 //! cargo run --release --example periodic_cost -- --krylov --n 30 --repeat 3
 //! cargo run --release --example periodic_cost -- --krylov --n 300 --repeat 1
 //! cargo run --release --example periodic_cost -- --krylov --law lugre --n 30 --repeat 1
+//! cargo run --release --example periodic_cost -- --krylov --law lugre --n 30 --repeat 1 --forcing 1e-6
 //! ```
 
 use std::f64::consts::PI;
@@ -75,6 +76,12 @@ const USAGE: &str = "periodic_cost: monodromy vs plain period on a cyclic chain
                          monodromy (sizes up to 400; full shooting only N <= 60);
                          with --law lugre: the same on the LuGre chain with
                          Rodas4Variational (full shooting at every size)
+  --forcing ew|ETA       --krylov: the GMRES forcing term,
+                         Eisenstat-Walker (default) or a fixed tolerance
+                         (the code before Eisenstat-Walker: 1e-6)
+  --diagnose             --krylov --law lugre: two more Arnoldi runs (Ritz
+                         tolerance 1e-11; tangent rtol 1e-11) for the
+                         multiplier deviation
   --help";
 
 fn min(v: &[f64]) -> f64 {
@@ -408,7 +415,7 @@ fn run_kinks<L: FrictionLaw + Clone>(law: L, n: usize, window: f64) -> stickslip
 /// Matrix-free against full monodromy on the arctangent chain, all with
 /// Dopri5 (rtol 1e-10): one plain period, one full monodromy, the full
 /// shooting (N ≤ 60), the Newton–Krylov shooting and the Arnoldi multipliers.
-fn run_krylov(n: usize, repeat: usize) -> stickslip::Result<String> {
+fn run_krylov(n: usize, repeat: usize, kopts: &KrylovOptions) -> stickslip::Result<String> {
     let law = Arctangent::new(Stribeck::new(0.4, 0.3, 0.05, 2.0)?, 30.0)?;
     let (chain, t) = bench_chain(law, n, 0.05)?;
     let t0 = 0.3;
@@ -430,6 +437,7 @@ fn run_krylov(n: usize, repeat: usize) -> stickslip::Result<String> {
         (vec![], vec![], 0, 0, 0.0f64);
     let (mut products, mut newton, mut krylov_dim, mut lead_mod, mut dy, mut dmu) =
         (0, 0, 0, 0.0, f64::NAN, f64::NAN);
+    let mut gmres_iterations = String::new();
     for r in 0..repeat.max(1) {
         eprintln!("periodic_cost --krylov: N = {n}, repeat {r}");
         let (s, _) = timed(|| {
@@ -446,18 +454,13 @@ fn run_krylov(n: usize, repeat: usize) -> stickslip::Result<String> {
         let (s, fd) = timed(|| monodromy(&chain, &mut Dopri5::new(tol), t0, &guess, t))?;
         full.push(s);
         let (s, kry) = timed(|| {
-            shoot_krylov(
-                &chain,
-                &mut Dopri5::new(tol),
-                &guess,
-                &opts,
-                &KrylovOptions::new(),
-            )
-            .map_err(stickslip::Error::from)
+            shoot_krylov(&chain, &mut Dopri5::new(tol), &guess, &opts, kopts)
+                .map_err(stickslip::Error::from)
         })?;
         shoot_kry.push(s);
         products = kry.products;
         newton = kry.iterations;
+        gmres_iterations = format!("{:?}", kry.linear_iterations);
         let (s, lead) = timed(|| {
             leading_multipliers(
                 &chain,
@@ -479,7 +482,7 @@ fn run_krylov(n: usize, repeat: usize) -> stickslip::Result<String> {
                 &mut Dopri5::new(tol),
                 &guess,
                 &opts,
-                &KrylovOptions::new().product(cd),
+                &kopts.clone().product(cd),
             )
             .map_err(stickslip::Error::from)
         })?;
@@ -521,7 +524,7 @@ fn run_krylov(n: usize, repeat: usize) -> stickslip::Result<String> {
          \"cd_krylov_shooting_s\": {kc:.6}, \"cd_krylov_shooting_ratio\": {:.1}, \
          \"cd_products\": {products_cd}, \"cd_orbit_vs_jacobian\": {dy_cd:.1e}, \
          \"cd_arnoldi_s\": {ac:.6}, \"cd_arnoldi_ratio\": {:.1}, \"cd_arnoldi_dim\": {dim_cd}, \
-         \"cd_orbit_and_arnoldi_over_full_monodromy\": {:.3}",
+         \"cd_orbit_and_arnoldi_over_full_monodromy\": {:.3}, \"forcing\": \"{:?}\", \"gmres_iterations\": {gmres_iterations}",
         chain.dim(),
         f / p,
         k / p,
@@ -530,6 +533,7 @@ fn run_krylov(n: usize, repeat: usize) -> stickslip::Result<String> {
         kc / p,
         ac / p,
         (kc + ac) / f,
+        kopts.forcing_term(),
     );
     if !shoot_full.is_empty() {
         let sf = min(&shoot_full);
@@ -548,7 +552,12 @@ fn run_krylov(n: usize, repeat: usize) -> stickslip::Result<String> {
 /// factorisation), rtol 1e-10, shooting tolerance 1e-9 (above the residual's
 /// integration noise, about 2 rtol): one plain period, one full monodromy, the full
 /// shooting, the Newton–Krylov shooting and the Arnoldi multipliers.
-fn run_krylov_lugre(n: usize, repeat: usize) -> stickslip::Result<String> {
+fn run_krylov_lugre(
+    n: usize,
+    repeat: usize,
+    kopts: &KrylovOptions,
+    diagnose: bool,
+) -> stickslip::Result<String> {
     let law = LuGre::new(Stribeck::new(0.4, 0.3, 0.05, 2.0)?, 1e4, 100.0, 0.0)?;
     let (chain, t) = bench_chain(law, n, 0.02)?;
     let t0 = 0.3;
@@ -569,6 +578,8 @@ fn run_krylov_lugre(n: usize, repeat: usize) -> stickslip::Result<String> {
         (vec![], vec![], vec![], vec![], vec![]);
     let (mut products, mut newton, mut newton_full, mut krylov_dim) = (0, 0, 0, 0);
     let (mut dy, mut dmu, mut lead_mod) = (f64::NAN, f64::NAN, f64::NAN);
+    let mut gmres_iterations = String::new();
+    let mut diagnosis = String::new();
     for r in 0..repeat.max(1) {
         eprintln!("periodic_cost --krylov --law lugre: N = {n}, repeat {r}");
         let (s, _) = timed(|| {
@@ -589,11 +600,14 @@ fn run_krylov_lugre(n: usize, repeat: usize) -> stickslip::Result<String> {
             plain[plain.len() - 1]
         );
         let (s, kry) = timed(|| {
-            shoot_krylov(&chain, &mut rv(), &guess, &opts, &KrylovOptions::new())
-                .map_err(stickslip::Error::from)
+            shoot_krylov(&chain, &mut rv(), &guess, &opts, kopts).map_err(stickslip::Error::from)
         })?;
         shoot_kry.push(s);
-        eprintln!("  Newton-Krylov {s:.3} s, {} products", kry.products);
+        eprintln!(
+            "  Newton-Krylov {s:.3} s, {} products, GMRES {:?}, forcing {:?}, residuals {:?}",
+            kry.products, kry.linear_iterations, kry.forcing_terms, kry.history
+        );
+        gmres_iterations = format!("{:?}", kry.linear_iterations);
         products = kry.products;
         newton = kry.iterations;
         let (s, lead) = timed(|| {
@@ -615,6 +629,42 @@ fn run_krylov_lugre(n: usize, repeat: usize) -> stickslip::Result<String> {
         newton_full = orbit.iterations;
         dy = max_abs_diff(&orbit.y0, &kry.y0);
         dmu = multiplier_deviation(&lead.multipliers, &orbit.floquet.multipliers);
+        eprintln!("  full shooting {s:.3} s; orbit {dy:.1e}, multipliers {dmu:.1e}");
+        if diagnose && r == 0 {
+            // the multiplier deviation: Ritz tolerance 100x tighter, or the
+            // tangent solves 10x tighter (same orbit, same Krylov start)
+            let tight_ritz = leading_multipliers(
+                &chain,
+                &mut rv(),
+                t0,
+                &kry.y0,
+                t,
+                &ArnoldiOptions::new()
+                    .count(6)?
+                    .max_dim(160)?
+                    .tolerance(1e-11)?,
+            )?;
+            let tol11 = Tolerances::new(1e-11, 1e-13)?;
+            let tight_tangent = leading_multipliers(
+                &chain,
+                &mut Rodas4Variational::new(Rodas4::new(tol11)),
+                t0,
+                &kry.y0,
+                t,
+                &ArnoldiOptions::new().count(6)?.max_dim(120)?,
+            )?;
+            let full = &orbit.floquet.multipliers;
+            diagnosis = format!(
+                ", \"ritz_tol_1e-11_dim\": {}, \"ritz_tol_1e-11_vs_full\": {:.1e},                  \"ritz_tol_1e-11_vs_default\": {:.1e}, \"tangent_rtol_1e-11_dim\": {},                  \"tangent_rtol_1e-11_vs_full\": {:.1e}, \"tangent_rtol_1e-11_vs_default\": {:.1e}",
+                tight_ritz.krylov_dim,
+                multiplier_deviation(&tight_ritz.multipliers, full),
+                multiplier_deviation(&tight_ritz.multipliers, &lead.multipliers),
+                tight_tangent.krylov_dim,
+                multiplier_deviation(&tight_tangent.multipliers, full),
+                multiplier_deviation(&tight_tangent.multipliers, &lead.multipliers),
+            );
+            eprintln!("  diagnosis{diagnosis}");
+        }
     }
     let (p, f, k, a, sf) = (
         min(&plain),
@@ -634,7 +684,7 @@ fn run_krylov_lugre(n: usize, repeat: usize) -> stickslip::Result<String> {
          \"arnoldi_dim\": {krylov_dim}, \"leading_modulus\": {lead_mod:.9}, \
          \"krylov_shooting_over_full_shooting\": {:.3}, \
          \"krylov_orbit_and_arnoldi_over_full_monodromy\": {:.3}, \
-         \"orbit_difference\": {dy:.1e}, \"multiplier_difference\": {dmu:.1e}}}",
+         \"orbit_difference\": {dy:.1e}, \"multiplier_difference\": {dmu:.1e}, \"forcing\": \"{:?}\", \"gmres_iterations\": {gmres_iterations}{diagnosis}}}",
         chain.dim(),
         f / p,
         sf / p,
@@ -642,6 +692,7 @@ fn run_krylov_lugre(n: usize, repeat: usize) -> stickslip::Result<String> {
         a / p,
         k / sf,
         (k + a) / f,
+        kopts.forcing_term(),
     ))
 }
 
@@ -652,6 +703,8 @@ fn main() -> ExitCode {
     let mut krylov = false;
     let mut profile = None;
     let mut kinks = false;
+    let mut diagnose = false;
+    let mut kopts = KrylovOptions::new();
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         match a.as_str() {
@@ -674,6 +727,24 @@ fn main() -> ExitCode {
             },
             "--krylov" => krylov = true,
             "--kinks" => kinks = true,
+            "--diagnose" => diagnose = true,
+            "--forcing" => match args.next().as_deref().map(|f| match f {
+                "ew" => KrylovOptions::new().eisenstat_walker(0.9, 0.9),
+                _ => f
+                    .parse::<f64>()
+                    .map_err(|_| stickslip::Error::InvalidParameter {
+                        name: "forcing",
+                        value: f64::NAN,
+                        reason: "ew or a number",
+                    })
+                    .and_then(|eta| KrylovOptions::new().linear_tolerance(eta)),
+            }) {
+                Some(Ok(k)) => kopts = k,
+                _ => {
+                    eprintln!("error: --forcing takes ew or a fixed GMRES tolerance in (0, 1)");
+                    return ExitCode::FAILURE;
+                }
+            },
             "--profile" => match args.next().as_deref() {
                 Some("interleaved") => profile = Some(ColumnSolve::Interleaved),
                 Some("one-at-a-time") => profile = Some(ColumnSolve::OneAtATime),
@@ -724,9 +795,9 @@ fn main() -> ExitCode {
                 arctangent_law().and_then(|law| run_profile(law, n, how))
             }
         } else if krylov && lugre {
-            run_krylov_lugre(n, repeat)
+            run_krylov_lugre(n, repeat, &kopts, diagnose)
         } else if krylov {
-            run_krylov(n, repeat)
+            run_krylov(n, repeat, &kopts)
         } else if lugre {
             lugre_law().and_then(|law| run(law, n, repeat, false))
         } else {

@@ -37,18 +37,31 @@ fn linear_oscillator_closed_form() -> Result<()> {
         force: 1.0,
         omega,
     };
+    let x = Complex::new(1.0, 0.0) / Complex::new(1.0 - omega * omega, 2.0 * zeta * omega);
+    let shooting = ShootingOptions::new().tolerance(1e-11)?;
+    // the default Eisenstat–Walker forcing term: loose first steps (η₀ = 0.9)
+    let ew = shoot_krylov(
+        &sys,
+        &mut dopri(1e-12)?,
+        &[0.0, 0.0],
+        &shooting,
+        &KrylovOptions::new(),
+    )?;
+    // x(t) = Re(X e^{iΩt}): x(0) = Re X, x'(0) = −Ω Im X
+    assert!((ew.y0[0] - x.re).abs() < 1e-9, "{}", ew.y0[0] - x.re);
+    assert!((ew.y0[1] + omega * x.im).abs() < 1e-9);
+    assert!(ew.forcing_terms[0] == 0.9 && ew.iterations > 1, "{ew:?}");
+    // a fixed tight forcing term on a linear system: one Newton step, GMRES
+    // exact in 2 iterations
     let orbit = shoot_krylov(
         &sys,
         &mut dopri(1e-12)?,
         &[0.0, 0.0],
-        &ShootingOptions::new().tolerance(1e-11)?,
-        &KrylovOptions::new(),
+        &shooting,
+        &KrylovOptions::new().linear_tolerance(1e-10)?,
     )?;
-    let x = Complex::new(1.0, 0.0) / Complex::new(1.0 - omega * omega, 2.0 * zeta * omega);
-    // x(t) = Re(X e^{iΩt}): x(0) = Re X, x'(0) = −Ω Im X
     assert!((orbit.y0[0] - x.re).abs() < 1e-9, "{}", orbit.y0[0] - x.re);
     assert!((orbit.y0[1] + omega * x.im).abs() < 1e-9);
-    // a linear system: one Newton step, GMRES exact in 2 iterations
     assert!(orbit.iterations <= 2, "{orbit:?}");
     assert!(orbit.linear_iterations.iter().all(|&k| k <= 2));
     let t = 2.0 * PI / omega;
@@ -236,17 +249,54 @@ fn lugre_krylov_with_rodas4_matches_full_monodromy(
         .tolerance(1e-9)?
         .period(t)?;
     let full = shoot(&chain, &mut rv(), &guess, &opts)?;
+    // the orbits of two shootings that stopped at residuals r₁, r₂ differ by
+    // δy ≈ (M − I)⁻¹ (R₁ − R₂): |δy|∞ ≤ ‖(M − I)⁻¹‖∞ (r₁ + r₂), with M the
+    // full monodromy (the independent method), plus the integration noise
+    let n_state = chain.dim();
+    let m_minus_i = &full.monodromy - DMatrix::<f64>::identity(n_state, n_state);
+    let inv = m_minus_i.try_inverse().ok_or(Error::SingularJacobian {
+        what: "M - I of the full shooting",
+        parameter: f64::NAN,
+    })?;
+    let inv_norm = (0..n_state)
+        .map(|i| inv.row(i).iter().map(|v| v.abs()).sum::<f64>())
+        .fold(0.0f64, f64::max);
+    let r_full = full.history.last().copied().unwrap_or(f64::NAN);
+    // Eisenstat–Walker (default) and the fixed η = 1e-6 forcing term
+    let fixed = shoot_krylov(
+        &chain,
+        &mut rv(),
+        &guess,
+        &opts,
+        &KrylovOptions::new().linear_tolerance(1e-6)?,
+    )?;
     let kry = shoot_krylov(&chain, &mut rv(), &guess, &opts, &KrylovOptions::new())?;
-    let dy = full
-        .y0
-        .iter()
-        .zip(&kry.y0)
-        .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
-    eprintln!(
-        "LuGre: orbit |Δy|∞ = {dy:e}; Newton {} (full {}), GMRES {:?}, products {}",
-        kry.iterations, full.iterations, kry.linear_iterations, kry.products
+    let noise = 10.0 * LUGRE_RTOL;
+    for (name, k) in [("fixed", &fixed), ("Eisenstat-Walker", &kry)] {
+        let dy = full
+            .y0
+            .iter()
+            .zip(&k.y0)
+            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+        let r_k = k.history.last().copied().unwrap_or(f64::NAN);
+        let allowed = inv_norm * (r_k + r_full) + noise;
+        eprintln!(
+            "LuGre {name}: orbit |Δy|∞ = {dy:e} (allowed {allowed:e}, ‖(M−I)⁻¹‖∞ = {inv_norm:.3}); \
+             Newton {} (full {}), GMRES {:?}, η {:?}, products {}",
+            k.iterations, full.iterations, k.linear_iterations, k.forcing_terms, k.products
+        );
+        assert!(dy < allowed, "{name}: orbits differ by {dy:e}");
+    }
+    // the forcing term starts loose (η_max = 0.9) and the inexact steps take
+    // fewer GMRES products in total than η = 1e-6 at every step
+    assert_eq!(kry.forcing_terms.first(), Some(&0.9));
+    let gmres = |k: &stickslip::periodic::KrylovOrbit| k.linear_iterations.iter().sum::<usize>();
+    assert!(
+        gmres(&kry) <= gmres(&fixed),
+        "Eisenstat-Walker {} GMRES products, fixed {}",
+        gmres(&kry),
+        gmres(&fixed)
     );
-    assert!(dy < bound, "orbits differ by {dy:e}");
     let lead = leading_multipliers(
         &chain,
         &mut rv(),
@@ -410,6 +460,11 @@ fn bad_input_gives_clear_errors() -> Result<()> {
     )
     .is_err());
     assert!(KrylovOptions::new().restart(100_000).is_err());
+    assert!(KrylovOptions::new().eisenstat_walker(0.0, 0.5).is_err());
+    assert!(KrylovOptions::new()
+        .eisenstat_walker(0.9, f64::NAN)
+        .is_err());
+    assert!(KrylovOptions::new().eisenstat_walker(1.5, 0.5).is_err());
     assert!(ArnoldiOptions::new().tolerance(f64::NAN).is_err());
     Ok(())
 }

@@ -18,12 +18,23 @@
 //! Method*, SIAM 2003, ch. 3): the Newton step of the shooting residual
 //! `R(y₀) = φ(y₀) − y₀` solves `(M − I) δ = −R` by restarted GMRES (Saad &
 //! Schultz 1986; Saad, *Iterative Methods for Sparse Linear Systems*, 2003,
-//! alg. 6.9, modified Gram–Schmidt and Givens rotations) to the relative
-//! residual `‖(M − I) δ + R‖₂ ≤ η ‖R‖₂` ([`KrylovOptions::linear_tolerance`]),
-//! then damps it as [`super::shoot`] does (`λ = 1, ½, …` until
-//! `‖R‖_∞` decreases by the Armijo factor `1 − λ/4`). GMRES converges fast
+//! alg. 6.9, modified Gram–Schmidt and Givens rotations) only as far as the
+//! relative residual `‖(M − I) δ + R‖₂ ≤ η_k ‖R‖₂` — an inexact Newton step
+//! with the forcing term `η_k` of Eisenstat & Walker (choice 2, with Kelley's
+//! safeguards, §3.2.3; [`ForcingTerm`], the default) or a fixed `η`
+//! ([`KrylovOptions::linear_tolerance`]): the early steps, far from the orbit,
+//! take one or two products instead of solving to `10⁻⁶`. The step is then
+//! damped (`λ = 1, ½, …`) until the inexact-Newton sufficient decrease
+//! `‖R(y + λδ)‖₂ ≤ (1 − 10⁻⁴ λ (1 − η_k)) ‖R(y)‖₂` (Eisenstat & Walker,
+//! *SIAM J. Optim.* 4, 1994). GMRES converges fast
 //! when the multipliers cluster away from `1`: `M − I` then has its spectrum
 //! near `−1`.
+//!
+//! The forcing period `T` is known (forced, non-autonomous systems): the
+//! unknowns are the `n` entries of `y₀` and no phase condition is needed, as
+//! opposed to the autonomous case of Lust & Roose (*SIAM J. Sci. Comput.* 19,
+//! 1998) and Sánchez et al. (*J. Comput. Phys.* 201, 2004), which border `M − I`
+//! with the period and a phase condition. Autonomous orbits are not handled.
 //!
 //! **Arnoldi** (Saad, *Numerical Methods for Large Eigenvalue Problems*, 2011,
 //! alg. 6.1, with re-orthogonalisation): `M V_m = V_m H_m + h_{m+1,m} v_{m+1} e_mᵀ`;
@@ -52,9 +63,7 @@ use std::fmt;
 
 use nalgebra::{Complex, DMatrix};
 
-use super::{
-    damped_newton_step, eigenvector, inf_norm, Floquet, ShootingFailure, ShootingOptions, MAX_DIM,
-};
+use super::{eigenvector, inf_norm, Floquet, ShootingFailure, ShootingOptions, MAX_DIM};
 use crate::error::{positive, Error, Result};
 use crate::integrate::{solve, Integrator, Output, SolveOptions};
 use crate::system::{BlockTridiagonal, OdeJacobian, OdeSystem};
@@ -284,21 +293,89 @@ fn check_basis(what: &'static str, m: usize, n: usize) -> Result<()> {
     Ok(())
 }
 
+/// The forcing term `η_k` of the inexact Newton steps of [`shoot_krylov`]:
+/// GMRES stops at `‖(M − I) δ + R_k‖₂ ≤ η_k ‖R_k‖₂`.
+///
+/// * `Fixed(η)`: the same `η` at every step;
+/// * `EisenstatWalker`: choice 2 of Eisenstat & Walker (*SIAM J. Sci.
+///   Comput.* 17, 1996) with the safeguards of Kelley (*Solving Nonlinear
+///   Equations with Newton's Method*, SIAM 2003, §3.2.3, as in his `nsoli`):
+///   `η₀ = η_max`,
+///   `η_k^R = γ ‖R_k‖₂² / ‖R_{k−1}‖₂²`,
+///   `η_k^B = min(η_max, η_k^R)` if `γ η_{k−1}² ≤ 0.1`, else
+///   `min(η_max, max(η_k^R, γ η_{k−1}²))`, and
+///   `η_k = min(η_max, max(η_k^B, ½ τ / ‖R_k‖_∞))` with `τ` the Newton
+///   stopping threshold (`tol · max(1, ‖y‖_∞)`, see
+///   [`ShootingOptions::tolerance`]): loose far from the orbit, tightening
+///   as `‖R‖` falls (superlinear convergence), never tighter than the
+///   stopping test needs (no over-solving of the last step).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ForcingTerm {
+    /// The same relative GMRES tolerance `η` at every Newton step.
+    Fixed(f64),
+    /// Eisenstat–Walker choice 2 with Kelley's safeguards (see the enum docs).
+    EisenstatWalker {
+        /// `γ ∈ (0, 1]` (Kelley: 0.9).
+        gamma: f64,
+        /// `η_max ∈ (0, 1)` (Kelley: 0.9).
+        eta_max: f64,
+    },
+}
+
+impl ForcingTerm {
+    /// `η_k` from `η_{k−1}`, `‖R_{k−1}‖₂`, `‖R_k‖₂` (`None` at `k = 0`),
+    /// `‖R_k‖_∞` and the stopping threshold `τ`.
+    fn next(&self, prev: Option<(f64, f64)>, r2: f64, rinf: f64, tau: f64) -> f64 {
+        match *self {
+            ForcingTerm::Fixed(eta) => eta,
+            ForcingTerm::EisenstatWalker { gamma, eta_max } => {
+                let Some((eta_prev, r2_prev)) = prev else {
+                    return eta_max;
+                };
+                let ratio = if r2_prev > 0.0 { r2 / r2_prev } else { 1.0 };
+                let eta_r = gamma * ratio * ratio;
+                let safeguard = gamma * eta_prev * eta_prev;
+                let eta_b = if safeguard <= 0.1 {
+                    eta_max.min(eta_r)
+                } else {
+                    eta_max.min(eta_r.max(safeguard))
+                };
+                let floor = if rinf > 0.0 {
+                    0.5 * tau / rinf
+                } else {
+                    eta_max
+                };
+                let eta = eta_max.min(eta_b.max(floor));
+                // a NaN ratio cannot pass (the residuals are checked finite)
+                if eta.is_finite() && eta > 0.0 {
+                    eta
+                } else {
+                    eta_max
+                }
+            }
+        }
+    }
+}
+
 /// Options of [`shoot_krylov`] (the Newton options are a [`ShootingOptions`]).
 ///
 /// ```
-/// use stickslip::periodic::KrylovOptions;
+/// use stickslip::periodic::{ForcingTerm, KrylovOptions};
 /// let o = KrylovOptions::new().restart(40)?.max_products(2000)?.linear_tolerance(1e-8)?;
 /// assert_eq!(o.restart_length(), 40);
+/// assert_eq!(o.forcing_term(), ForcingTerm::Fixed(1e-8));
+/// let ew = KrylovOptions::new().eisenstat_walker(0.9, 0.5)?;
+/// assert_eq!(ew.forcing_term(), ForcingTerm::EisenstatWalker { gamma: 0.9, eta_max: 0.5 });
 /// assert!(KrylovOptions::new().restart(0).is_err());
 /// assert!(KrylovOptions::new().linear_tolerance(1.5).is_err());
+/// assert!(KrylovOptions::new().eisenstat_walker(0.9, 1.0).is_err());
 /// # Ok::<(), stickslip::Error>(())
 /// ```
 #[derive(Debug, Clone, PartialEq)]
 pub struct KrylovOptions {
     restart: usize,
     max_products: usize,
-    eta: f64,
+    forcing: ForcingTerm,
     product: TangentProduct,
 }
 
@@ -309,12 +386,16 @@ impl Default for KrylovOptions {
 }
 
 impl KrylovOptions {
-    /// GMRES(40), at most 1000 products `M v` per orbit, `η = 10⁻⁶`.
+    /// GMRES(40), at most 1000 products `M v` per orbit, the forcing term
+    /// [`ForcingTerm::EisenstatWalker`] with Kelley's `γ = 0.9`, `η_max = 0.9`.
     pub fn new() -> Self {
         Self {
             restart: 40,
             max_products: 1000,
-            eta: 1e-6,
+            forcing: ForcingTerm::EisenstatWalker {
+                gamma: 0.9,
+                eta_max: 0.9,
+            },
             product: TangentProduct::Jacobian,
         }
     }
@@ -344,7 +425,8 @@ impl KrylovOptions {
             ..self
         })
     }
-    /// GMRES relative residual `η` of each Newton step, `0 < η < 1`.
+    /// A fixed GMRES relative residual `η` at every Newton step
+    /// ([`ForcingTerm::Fixed`]), `0 < η < 1`.
     pub fn linear_tolerance(self, eta: f64) -> Result<Self> {
         if !(eta > 0.0 && eta < 1.0) {
             return Err(Error::InvalidParameter {
@@ -353,7 +435,32 @@ impl KrylovOptions {
                 reason: "the GMRES tolerance must lie in (0, 1)",
             });
         }
-        Ok(Self { eta, ..self })
+        Ok(Self {
+            forcing: ForcingTerm::Fixed(eta),
+            ..self
+        })
+    }
+    /// The Eisenstat–Walker forcing term ([`ForcingTerm::EisenstatWalker`]),
+    /// `0 < γ ≤ 1`, `0 < η_max < 1`.
+    pub fn eisenstat_walker(self, gamma: f64, eta_max: f64) -> Result<Self> {
+        if !(gamma > 0.0 && gamma <= 1.0) {
+            return Err(Error::InvalidParameter {
+                name: "gamma",
+                value: gamma,
+                reason: "the Eisenstat-Walker factor must lie in (0, 1]",
+            });
+        }
+        if !(eta_max > 0.0 && eta_max < 1.0) {
+            return Err(Error::InvalidParameter {
+                name: "eta_max",
+                value: eta_max,
+                reason: "the largest forcing term must lie in (0, 1)",
+            });
+        }
+        Ok(Self {
+            forcing: ForcingTerm::EisenstatWalker { gamma, eta_max },
+            ..self
+        })
     }
     /// How the tangent solves form `J w` (default [`TangentProduct::Jacobian`]).
     pub fn product(self, product: TangentProduct) -> Self {
@@ -362,6 +469,10 @@ impl KrylovOptions {
     /// The restart length.
     pub fn restart_length(&self) -> usize {
         self.restart
+    }
+    /// The forcing term.
+    pub fn forcing_term(&self) -> ForcingTerm {
+        self.forcing
     }
 }
 
@@ -383,6 +494,8 @@ pub struct KrylovOrbit {
     pub history: Vec<f64>,
     /// GMRES iterations (products) of every Newton step.
     pub linear_iterations: Vec<usize>,
+    /// The forcing term `η_k` (relative GMRES tolerance) of every Newton step.
+    pub forcing_terms: Vec<f64>,
     /// Products `M v` (tangent solves) in total, the residual evaluations included.
     pub products: usize,
 }
@@ -511,6 +624,40 @@ fn gmres(
     }
 }
 
+/// Sufficient-decrease constant `t` of the inexact Newton line search
+/// (Eisenstat & Walker, *SIAM J. Optim.* 4, 1994: `t = 10⁻⁴`).
+const DECREASE: f64 = 1e-4;
+
+/// The damped inexact Newton step: trials `trial(λ)`, `λ = 1, ½, …` (at most
+/// 30 halvings), the first with `‖R(y + λδ)‖₂ ≤ (1 − t λ (1 − η)) ‖R(y)‖₂`
+/// (Eisenstat & Walker 1994, alg. INB with backtracking; `‖R + (M − I) δ‖₂ ≤
+/// η ‖R‖₂` guarantees that a small enough `λ` passes). The 2-norm is the one
+/// GMRES minimises: an `η` near 1 reduces `‖R‖₂` but not necessarily `‖R‖_∞`.
+/// Returns the accepted state and residual, or the last error.
+fn inexact_newton_step(
+    r2: f64,
+    eta: f64,
+    mut trial: impl FnMut(f64) -> Vec<f64>,
+    mut eval: impl FnMut(&[f64]) -> Result<Vec<f64>>,
+) -> std::result::Result<(Vec<f64>, Vec<f64>), Option<Error>> {
+    let mut lambda = 1.0;
+    let mut last_err = None;
+    for _ in 0..30 {
+        let y_try = trial(lambda);
+        match eval(&y_try) {
+            Ok(r_try) => {
+                let r2_try = norm2(&r_try);
+                if r2_try.is_finite() && r2_try <= (1.0 - DECREASE * lambda * (1.0 - eta)) * r2 {
+                    return Ok((y_try, r_try));
+                }
+            }
+            Err(e) => last_err = Some(e),
+        }
+        lambda *= 0.5;
+    }
+    Err(last_err)
+}
+
 /// Finds a period-`k` orbit of `sys` near `guess` by matrix-free
 /// Newton–Krylov shooting (see the [module docs](self)): every product
 /// `M v` is one tangent solve of dimension `2n` ([`Tangent`]) by `integrator`,
@@ -619,9 +766,12 @@ where
     let mut rn = inf_norm(&r);
     history.push(rn);
     let mut linear_iterations = Vec::new();
+    let mut forcing_terms = Vec::new();
+    let mut prev: Option<(f64, f64)> = None;
     let mut delta = vec![0.0; n];
     for it in 0..=opts.max_iterations {
-        if rn <= opts.tol * inf_norm(&y).max(1.0) {
+        let tau = opts.tol * inf_norm(&y).max(1.0);
+        if rn <= tau {
             return Ok(KrylovOrbit {
                 y0: y,
                 t0,
@@ -630,6 +780,7 @@ where
                 iterations: it,
                 history,
                 linear_iterations,
+                forcing_terms,
                 products,
             });
         }
@@ -637,6 +788,10 @@ where
             break;
         }
         let b: Vec<f64> = r.iter().map(|v| -v).collect();
+        let r2 = norm2(&r);
+        let eta = krylov.forcing.next(prev, r2, rn, tau);
+        prev = Some((eta, r2));
+        forcing_terms.push(eta);
         let (mut ye, mut mv) = (vec![0.0; n], vec![0.0; n]);
         let yc = y.clone();
         let mut apply = |v: &[f64], out: &mut [f64]| -> Result<()> {
@@ -651,7 +806,7 @@ where
             &b,
             &mut delta,
             krylov.restart,
-            krylov.eta,
+            eta,
             &mut products,
             krylov.max_products,
         );
@@ -659,17 +814,18 @@ where
             Ok((iters, _)) => linear_iterations.push(iters),
             Err(e) => return Err(fail(e, history, y)),
         }
-        // damping: halve λ until the residual decreases
-        let step = damped_newton_step(
-            rn,
+        // damping: halve λ until the inexact-Newton sufficient decrease
+        let step = inexact_newton_step(
+            r2,
+            eta,
             |lambda| y.iter().zip(&delta).map(|(a, d)| a + lambda * d).collect(),
-            |y_try| residual!(y_try).map(|r_try| (r_try, ())),
+            |y_try| residual!(y_try),
         );
         match step {
-            Ok((y1, r1, (), rn1)) => {
+            Ok((y1, r1)) => {
                 y = y1;
+                rn = inf_norm(&r1);
                 r = r1;
-                rn = rn1;
                 history.push(rn);
             }
             Err(last_err) => {

@@ -1412,6 +1412,6 @@ pub mod hybrid;
 pub use hybrid::{continue_hybrid, stick_phases, HybridBranch, StickPhaseChange};
 pub mod krylov;
 pub use krylov::{
-    arnoldi, leading_multipliers, shoot_krylov, ArnoldiOptions, KrylovOptions, KrylovOrbit,
-    LeadingMultipliers, Tangent, TangentProduct, MAX_KRYLOV_DIM,
+    arnoldi, leading_multipliers, shoot_krylov, ArnoldiOptions, ForcingTerm, KrylovOptions,
+    KrylovOrbit, LeadingMultipliers, Tangent, TangentProduct, MAX_KRYLOV_DIM,
 };
