@@ -40,7 +40,7 @@
 //! cargo run --release --example periodic_cost -- --krylov --n 30 --repeat 3
 //! cargo run --release --example periodic_cost -- --krylov --n 300 --repeat 1
 //! cargo run --release --example periodic_cost -- --krylov --law lugre --n 30 --repeat 1
-//! cargo run --release --example periodic_cost -- --krylov --law lugre --n 30 --repeat 1 --forcing 1e-6
+//! cargo run --release --example periodic_cost -- --krylov --law lugre --n 30 --repeat 1 --forcing ew --diagnose
 //! ```
 
 use std::f64::consts::PI;
@@ -76,9 +76,9 @@ const USAGE: &str = "periodic_cost: monodromy vs plain period on a cyclic chain
                          monodromy (sizes up to 400; full shooting only N <= 60);
                          with --law lugre: the same on the LuGre chain with
                          Rodas4Variational (full shooting at every size)
-  --forcing ew|ETA       --krylov: the GMRES forcing term,
-                         Eisenstat-Walker (default) or a fixed tolerance
-                         (the code before Eisenstat-Walker: 1e-6)
+  --forcing ew|ETA       --krylov: the GMRES forcing term, a fixed
+                         tolerance (default 1e-6) or Eisenstat-Walker
+                         (gamma 0.9, eta_max 0.9)
   --diagnose             --krylov --law lugre: two more Arnoldi runs (Ritz
                          tolerance 1e-11; tangent rtol 1e-11) for the
                          multiplier deviation

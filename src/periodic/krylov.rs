@@ -20,13 +20,17 @@
 //! Schultz 1986; Saad, *Iterative Methods for Sparse Linear Systems*, 2003,
 //! alg. 6.9, modified Gram–Schmidt and Givens rotations) only as far as the
 //! relative residual `‖(M − I) δ + R‖₂ ≤ η_k ‖R‖₂` — an inexact Newton step
-//! with the forcing term `η_k` of Eisenstat & Walker (choice 2, with Kelley's
-//! safeguards, §3.2.3; [`ForcingTerm`], the default) or a fixed `η`
-//! ([`KrylovOptions::linear_tolerance`]): the early steps, far from the orbit,
-//! take one or two products instead of solving to `10⁻⁶`. The step is then
-//! damped (`λ = 1, ½, …`) until the inexact-Newton sufficient decrease
-//! `‖R(y + λδ)‖₂ ≤ (1 − 10⁻⁴ λ (1 − η_k)) ‖R(y)‖₂` (Eisenstat & Walker,
-//! *SIAM J. Optim.* 4, 1994). GMRES converges fast
+//! with a fixed `η` ([`KrylovOptions::linear_tolerance`], default `10⁻⁶`) or
+//! the forcing term `η_k` of Eisenstat & Walker (choice 2, with Kelley's
+//! safeguards, §3.2.3; [`ForcingTerm`], [`KrylovOptions::eisenstat_walker`]):
+//! the early steps, far from the orbit, take one or two products instead of
+//! solving to `10⁻⁶`. The step is then damped (`λ = 1, ½, …`): with a fixed
+//! `η` as [`super::shoot`] does (until `‖R‖_∞` decreases by the Armijo
+//! factor `1 − λ/4`), with Eisenstat–Walker until the inexact-Newton
+//! sufficient decrease `‖R(y + λδ)‖₂ ≤ (1 − 10⁻⁴ λ (1 − η_k)) ‖R(y)‖₂`
+//! (Eisenstat & Walker, *SIAM J. Optim.* 4, 1994). From a guess far from an
+//! unstable orbit the two can end on different periodic orbits
+//! (the 30-blade LuGre chain of `examples/periodic_cost.rs`). GMRES converges fast
 //! when the multipliers cluster away from `1`: `M − I` then has its spectrum
 //! near `−1`.
 //!
@@ -63,7 +67,9 @@ use std::fmt;
 
 use nalgebra::{Complex, DMatrix};
 
-use super::{eigenvector, inf_norm, Floquet, ShootingFailure, ShootingOptions, MAX_DIM};
+use super::{
+    damped_newton_step, eigenvector, inf_norm, Floquet, ShootingFailure, ShootingOptions, MAX_DIM,
+};
 use crate::error::{positive, Error, Result};
 use crate::integrate::{solve, Integrator, Output, SolveOptions};
 use crate::system::{BlockTridiagonal, OdeJacobian, OdeSystem};
@@ -386,16 +392,13 @@ impl Default for KrylovOptions {
 }
 
 impl KrylovOptions {
-    /// GMRES(40), at most 1000 products `M v` per orbit, the forcing term
-    /// [`ForcingTerm::EisenstatWalker`] with Kelley's `γ = 0.9`, `η_max = 0.9`.
+    /// GMRES(40), at most 1000 products `M v` per orbit, a fixed forcing
+    /// term `η = 10⁻⁶` (Eisenstat–Walker: [`KrylovOptions::eisenstat_walker`]).
     pub fn new() -> Self {
         Self {
             restart: 40,
             max_products: 1000,
-            forcing: ForcingTerm::EisenstatWalker {
-                gamma: 0.9,
-                eta_max: 0.9,
-            },
+            forcing: ForcingTerm::Fixed(1e-6),
             product: TangentProduct::Jacobian,
         }
     }
@@ -814,13 +817,21 @@ where
             Ok((iters, _)) => linear_iterations.push(iters),
             Err(e) => return Err(fail(e, history, y)),
         }
-        // damping: halve λ until the inexact-Newton sufficient decrease
-        let step = inexact_newton_step(
-            r2,
-            eta,
-            |lambda| y.iter().zip(&delta).map(|(a, d)| a + lambda * d).collect(),
-            |y_try| residual!(y_try),
-        );
+        // damping: halve λ until the residual decreases (a fixed η: the
+        // Armijo test of `shoot` in ‖·‖_∞; Eisenstat–Walker: the
+        // inexact-Newton sufficient decrease in ‖·‖₂)
+        let trial = |lambda: f64| -> Vec<f64> {
+            y.iter().zip(&delta).map(|(a, d)| a + lambda * d).collect()
+        };
+        let step = match krylov.forcing {
+            ForcingTerm::Fixed(_) => {
+                damped_newton_step(rn, trial, |y_try| residual!(y_try).map(|r| (r, ())))
+                    .map(|(y1, r1, (), _)| (y1, r1))
+            }
+            ForcingTerm::EisenstatWalker { .. } => {
+                inexact_newton_step(r2, eta, trial, |y_try| residual!(y_try))
+            }
+        };
         match step {
             Ok((y1, r1)) => {
                 y = y1;
