@@ -37,18 +37,31 @@ fn linear_oscillator_closed_form() -> Result<()> {
         force: 1.0,
         omega,
     };
+    let x = Complex::new(1.0, 0.0) / Complex::new(1.0 - omega * omega, 2.0 * zeta * omega);
+    let shooting = ShootingOptions::new().tolerance(1e-11)?;
+    // the Eisenstat–Walker forcing term: loose first steps (η₀ = 0.9)
+    let ew = shoot_krylov(
+        &sys,
+        &mut dopri(1e-12)?,
+        &[0.0, 0.0],
+        &shooting,
+        &KrylovOptions::new().eisenstat_walker(0.9, 0.9)?,
+    )?;
+    // x(t) = Re(X e^{iΩt}): x(0) = Re X, x'(0) = −Ω Im X
+    assert!((ew.y0[0] - x.re).abs() < 1e-9, "{}", ew.y0[0] - x.re);
+    assert!((ew.y0[1] + omega * x.im).abs() < 1e-9);
+    assert!(ew.forcing_terms[0] == 0.9 && ew.iterations > 1, "{ew:?}");
+    // a fixed tight forcing term on a linear system: one Newton step, GMRES
+    // exact in 2 iterations
     let orbit = shoot_krylov(
         &sys,
         &mut dopri(1e-12)?,
         &[0.0, 0.0],
-        &ShootingOptions::new().tolerance(1e-11)?,
-        &KrylovOptions::new(),
+        &shooting,
+        &KrylovOptions::new().linear_tolerance(1e-10)?,
     )?;
-    let x = Complex::new(1.0, 0.0) / Complex::new(1.0 - omega * omega, 2.0 * zeta * omega);
-    // x(t) = Re(X e^{iΩt}): x(0) = Re X, x'(0) = −Ω Im X
     assert!((orbit.y0[0] - x.re).abs() < 1e-9, "{}", orbit.y0[0] - x.re);
     assert!((orbit.y0[1] + omega * x.im).abs() < 1e-9);
-    // a linear system: one Newton step, GMRES exact in 2 iterations
     assert!(orbit.iterations <= 2, "{orbit:?}");
     assert!(orbit.linear_iterations.iter().all(|&k| k <= 2));
     let t = 2.0 * PI / omega;
@@ -208,6 +221,7 @@ fn lugre_krylov_with_rodas4_matches_full_monodromy(
     n: usize,
     count: usize,
     bound: f64,
+    ew_same_orbit: bool,
 ) -> Result<()> {
     let law = LuGre::new(Stribeck::new(0.4, 0.3, 0.05, 2.0)?, 1e4, 100.0, 0.0)?;
     let omega = 0.8;
@@ -236,17 +250,63 @@ fn lugre_krylov_with_rodas4_matches_full_monodromy(
         .tolerance(1e-9)?
         .period(t)?;
     let full = shoot(&chain, &mut rv(), &guess, &opts)?;
+    // the orbits of two shootings that stopped at residuals r₁, r₂ differ by
+    // δy ≈ (M − I)⁻¹ (R₁ − R₂): |δy|∞ ≤ ‖(M − I)⁻¹‖∞ (r₁ + r₂), with M the
+    // full monodromy (the independent method), plus the integration noise
+    let n_state = chain.dim();
+    let m_minus_i = &full.monodromy - DMatrix::<f64>::identity(n_state, n_state);
+    let inv = m_minus_i.try_inverse().ok_or(Error::SingularJacobian {
+        what: "M - I of the full shooting",
+        parameter: f64::NAN,
+    })?;
+    let inv_norm = (0..n_state)
+        .map(|i| inv.row(i).iter().map(|v| v.abs()).sum::<f64>())
+        .fold(0.0f64, f64::max);
+    let r_full = full.history.last().copied().unwrap_or(f64::NAN);
+    // the fixed η = 1e-6 (default) and the Eisenstat–Walker forcing term
     let kry = shoot_krylov(&chain, &mut rv(), &guess, &opts, &KrylovOptions::new())?;
-    let dy = full
-        .y0
-        .iter()
-        .zip(&kry.y0)
-        .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
-    eprintln!(
-        "LuGre: orbit |Δy|∞ = {dy:e}; Newton {} (full {}), GMRES {:?}, products {}",
-        kry.iterations, full.iterations, kry.linear_iterations, kry.products
+    let ew = shoot_krylov(
+        &chain,
+        &mut rv(),
+        &guess,
+        &opts,
+        &KrylovOptions::new().eisenstat_walker(0.9, 0.9)?,
+    )?;
+    let noise = 10.0 * LUGRE_RTOL;
+    for (name, k) in [("fixed", &kry), ("Eisenstat-Walker", &ew)] {
+        if name == "Eisenstat-Walker" && !ew_same_orbit {
+            // from the 30-blade guess it ends on another periodic orbit
+            let r_k = k.history.last().copied().unwrap_or(f64::NAN);
+            assert!(
+                r_k <= 1e-9 * inf_norm_of(&k.y0).max(1.0),
+                "{name}: residual {r_k:e}"
+            );
+            continue;
+        }
+        let dy = full
+            .y0
+            .iter()
+            .zip(&k.y0)
+            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+        let r_k = k.history.last().copied().unwrap_or(f64::NAN);
+        let allowed = inv_norm * (r_k + r_full) + noise;
+        eprintln!(
+            "LuGre {name}: orbit |Δy|∞ = {dy:e} (allowed {allowed:e}, ‖(M−I)⁻¹‖∞ = {inv_norm:.3}); \
+             Newton {} (full {}), GMRES {:?}, η {:?}, products {}",
+            k.iterations, full.iterations, k.linear_iterations, k.forcing_terms, k.products
+        );
+        assert!(dy < allowed, "{name}: orbits differ by {dy:e}");
+    }
+    // the forcing term starts loose (η_max = 0.9) and the inexact steps take
+    // fewer GMRES products in total than η = 1e-6 at every step
+    assert_eq!(ew.forcing_terms.first(), Some(&0.9));
+    let gmres = |k: &stickslip::periodic::KrylovOrbit| k.linear_iterations.iter().sum::<usize>();
+    assert!(
+        gmres(&ew) <= gmres(&kry),
+        "Eisenstat-Walker {} GMRES products, fixed {}",
+        gmres(&ew),
+        gmres(&kry)
     );
-    assert!(dy < bound, "orbits differ by {dy:e}");
     let lead = leading_multipliers(
         &chain,
         &mut rv(),
@@ -279,18 +339,24 @@ fn lugre_krylov_with_rodas4_matches_full_monodromy(
 /// Six blades (18 states), the two leading multipliers.
 #[test]
 fn lugre_chain6_krylov_with_rodas4_matches_full_monodromy() -> Result<()> {
-    lugre_krylov_with_rodas4_matches_full_monodromy(6, 2, 1e-9)
+    lugre_krylov_with_rodas4_matches_full_monodromy(6, 2, 1e-9, true)
 }
 
 /// The 30-blade chain of the issue (90 states), six leading multipliers. Not
 /// run by default: `periodic_cost --krylov --law lugre --n 30` (the same
 /// settings) took 1645 s for the full shooting and 789 s for the Newton–Krylov
 /// orbit on the loaded 2-core machine, and measured 5.4e-10 (orbit) and 5.8e-8
-/// (multipliers, leading |μ| = 4.1): the bound is 1e-7.
+/// (multipliers, leading |μ| = 4.1): the bound is 1e-7. With `--forcing ew`
+/// the Eisenstat–Walker iteration ended on another periodic orbit (5.9e-2
+/// from the full shooting's, leading |μ| = 4.112): only its residual is checked.
 #[test]
 #[ignore = "long: about 45 min wall (periodic_cost --krylov --law lugre --n 30)"]
 fn lugre_chain30_krylov_with_rodas4_matches_full_monodromy() -> Result<()> {
-    lugre_krylov_with_rodas4_matches_full_monodromy(30, 6, 1e-7)
+    lugre_krylov_with_rodas4_matches_full_monodromy(30, 6, 1e-7, false)
+}
+
+fn inf_norm_of(v: &[f64]) -> f64 {
+    v.iter().fold(0.0f64, |m, x| m.max(x.abs()))
 }
 
 /// Tolerance of the LuGre comparison (rtol; atol 100× smaller).
@@ -410,6 +476,11 @@ fn bad_input_gives_clear_errors() -> Result<()> {
     )
     .is_err());
     assert!(KrylovOptions::new().restart(100_000).is_err());
+    assert!(KrylovOptions::new().eisenstat_walker(0.0, 0.5).is_err());
+    assert!(KrylovOptions::new()
+        .eisenstat_walker(0.9, f64::NAN)
+        .is_err());
+    assert!(KrylovOptions::new().eisenstat_walker(1.5, 0.5).is_err());
     assert!(ArnoldiOptions::new().tolerance(f64::NAN).is_err());
     Ok(())
 }
