@@ -13,12 +13,16 @@
 //! at `N = 30, 300` for reference, all in one run. Every 1-ND banded case
 //! also runs with the front walk of the one-step solver off
 //! ([`MoreauJeanSettings::front_walk`]`(false)`: the plain primal–dual
-//! active set), the baseline of the same run. Cost is the CPU time of the
+//! active set), the baseline of the same run, and every banded front-walk
+//! case at `N = 30, 300, 3000` with local Newton steps off
+//! ([`MoreauJeanSettings::local_newton`]`(false)`: every Newton step solves
+//! all contacts), the baseline of that lever. Cost is the CPU time of the
 //! thread (`/proc/self/schedstat`), wall time beside it; each banded case is
 //! repeated until it has done `REPEAT_WORK` blade-steps and the fastest
 //! repetition is kept (a 30-blade run lasts ~20 ms, below the scheduling
 //! noise of a shared machine), the median beside it. The last lines give
-//! the per-blade ratios against `N = 30`, all from the same run.
+//! the per-blade ratios against `N = 30` with and without local Newton
+//! steps, and the lever's ratio at each `N`, all from the same run.
 //!
 //! ```text
 //! cargo run --release --example nonsmooth_cost [-- --quick]
@@ -70,36 +74,47 @@ fn run() -> support::Result<()> {
     else {
         return Ok(());
     };
-    // (N, ND, path, steps, front walk)
-    let cases: &[(usize, usize, DelassusForm, usize, bool)] = if cli.quick {
+    // (N, ND, path, steps, front walk, local Newton steps)
+    use DelassusForm::{Banded, Dense};
+    let cases: &[(usize, usize, DelassusForm, usize, bool, bool)] = if cli.quick {
         &[
-            (30, 1, DelassusForm::Banded, 2000, false),
-            (30, 1, DelassusForm::Banded, 2000, true),
-            (30, 1, DelassusForm::Dense, 2000, true),
-            (300, 1, DelassusForm::Banded, 400, false),
-            (300, 1, DelassusForm::Banded, 400, true),
-            (300, 10, DelassusForm::Banded, 400, true),
+            (30, 1, Banded, 2000, false, true),
+            (30, 1, Banded, 2000, true, false),
+            (30, 1, Banded, 2000, true, true),
+            (30, 1, Dense, 2000, true, true),
+            (300, 1, Banded, 400, false, true),
+            (300, 1, Banded, 400, true, false),
+            (300, 1, Banded, 400, true, true),
+            (300, 10, Banded, 400, true, true),
         ]
     } else {
         &[
-            (30, 1, DelassusForm::Banded, 2000, false),
-            (30, 1, DelassusForm::Banded, 2000, true),
-            (30, 1, DelassusForm::Dense, 2000, true),
-            (300, 1, DelassusForm::Banded, 2000, false),
-            (300, 1, DelassusForm::Banded, 2000, true),
-            (300, 1, DelassusForm::Dense, 200, true),
-            (3000, 1, DelassusForm::Banded, 2000, false),
-            (3000, 1, DelassusForm::Banded, 2000, true),
-            (300, 10, DelassusForm::Banded, 2000, true),
-            (3000, 100, DelassusForm::Banded, 2000, true),
+            (30, 1, Banded, 2000, false, true),
+            (30, 1, Banded, 2000, true, false),
+            (30, 1, Banded, 2000, true, true),
+            (30, 1, Dense, 2000, true, true),
+            (300, 1, Banded, 2000, false, true),
+            (300, 1, Banded, 2000, true, false),
+            (300, 1, Banded, 2000, true, true),
+            (300, 1, Dense, 200, true, true),
+            (3000, 1, Banded, 2000, false, true),
+            (3000, 1, Banded, 2000, true, false),
+            (3000, 1, Banded, 2000, true, true),
+            (300, 10, Banded, 2000, true, true),
+            (3000, 100, Banded, 2000, true, false),
+            (3000, 100, Banded, 2000, true, true),
         ]
     };
     let h = 5e-3;
     let mut rows = Vec::new();
     // CPU µs per step and blade of the banded front-walk cases, for the ratios
     let mut per_blade: Vec<((usize, usize), f64)> = Vec::new();
-    for &(n, nd, form, steps, walk) in cases {
-        eprintln!("N = {n}, {nd} ND, {form:?}, {steps} steps, front walk {walk} ...");
+    // the same without local Newton steps (the lever's baseline)
+    let mut per_blade_global: Vec<((usize, usize), f64)> = Vec::new();
+    for &(n, nd, form, steps, walk, local) in cases {
+        eprintln!(
+            "N = {n}, {nd} ND, {form:?}, {steps} steps, front walk {walk}, local Newton {local} ..."
+        );
         let sys = ring(n, nd)?;
         let clock = Instant::now();
         // where a long stuck cluster of the 1-ND wave breaks inside a step
@@ -110,7 +125,8 @@ fn run() -> support::Result<()> {
             .record_every(1000)
             .max_iterations(2 * n + 100, 20)
             .delassus(form)
-            .front_walk(walk);
+            .front_walk(walk)
+            .local_newton(local);
         let mut mj = MoreauJean::new(&sys, settings)?;
         let setup = clock.elapsed().as_secs_f64();
         // the same run repeated (deterministic: identical work each time),
@@ -142,19 +158,24 @@ fn run() -> support::Result<()> {
         let stuck = (0..n).map(|j| run.stick_time(j)).sum::<f64>() / (n as f64 * steps as f64 * h);
         let cpu_blade = 1e6 * cpu / st.steps as f64 / n as f64;
         println!(
-            "N = {n:>4} {nd:>3} ND {form:<6?} walk {walk:<5}: {cpu_blade:.3} µs CPU per step and blade (fastest of {reps}, median {:.3}), set-up {setup:.3} s, {:.1} µs per step ({:.2} iterations, {:.2} Newton steps per step, at most {} iterations, {} fallback steps, {} sweeps, stick fraction {stuck:.2}), {:.3} µs per step and blade, {:.3} µs per Newton step and blade",
+            "N = {n:>4} {nd:>3} ND {form:<6?} walk {walk:<5} local {local:<5}: {cpu_blade:.3} µs CPU per step and blade (fastest of {reps}, median {:.3}), set-up {setup:.3} s, {:.1} µs per step ({:.2} iterations, {:.2} Newton steps per step ({:.2} local), at most {} iterations, {} fallback steps, {} sweeps, stick fraction {stuck:.2}), {:.3} µs per step and blade, {:.3} µs per Newton step and blade",
             1e6 * cpu_median / st.steps as f64 / n as f64,
             1e6 * per_step,
             st.iterations as f64 / st.steps as f64,
             st.newton as f64 / st.steps as f64,
+            st.local_newton as f64 / st.steps as f64,
             st.max_iterations,
             st.fallbacks,
             st.sweeps,
             1e6 * per_step / n as f64,
             1e6 * wall / st.newton as f64 / n as f64
         );
-        if form == DelassusForm::Banded && walk {
-            per_blade.push(((n, nd), cpu_blade));
+        if form == Banded && walk {
+            if local {
+                per_blade.push(((n, nd), cpu_blade));
+            } else {
+                per_blade_global.push(((n, nd), cpu_blade));
+            }
         }
         rows.push(serde_json::json!({
             "n": n,
@@ -163,6 +184,8 @@ fn run() -> support::Result<()> {
             "max_iterations": st.max_iterations,
             "form": format!("{form:?}"),
             "front_walk": walk,
+            "local_newton": local,
+            "local_newton_per_step": st.local_newton as f64 / st.steps as f64,
             "cpu_us_per_step_and_blade": cpu_blade,
             "cpu_us_per_step_and_blade_median": 1e6 * cpu_median / st.steps as f64 / n as f64,
             "repetitions": reps,
@@ -173,18 +196,43 @@ fn run() -> support::Result<()> {
             "setup_s": setup,
         }));
     }
-    let find = |key: (usize, usize)| per_blade.iter().find(|r| r.0 == key).map(|r| r.1);
-    let base = find((30, 1));
+    let find = |rows: &[((usize, usize), f64)], key: (usize, usize)| {
+        rows.iter().find(|r| r.0 == key).map(|r| r.1)
+    };
     let mut ratios = serde_json::Map::new();
-    for key in [(300, 1), (3000, 1), (300, 10), (3000, 100)] {
-        if let (Some(b), Some(x)) = (base, find(key)) {
+    for (rows, what, tag) in [
+        (
+            &per_blade_global,
+            "front walk, global Newton steps",
+            "global_",
+        ),
+        (&per_blade, "front walk, local Newton steps", ""),
+    ] {
+        let base = find(rows, (30, 1));
+        for key in [(300, 1), (3000, 1), (300, 10), (3000, 100)] {
+            if let (Some(b), Some(x)) = (base, find(rows, key)) {
+                println!(
+                    "per blade, N = {} {} ND against N = 30 1 ND (banded, {what}, fastest repetitions): {:.2}×",
+                    key.0,
+                    key.1,
+                    x / b
+                );
+                ratios.insert(format!("{tag}{}_{}nd_vs_30", key.0, key.1), (x / b).into());
+            }
+        }
+    }
+    for key in [(30, 1), (300, 1), (3000, 1), (3000, 100)] {
+        if let (Some(g), Some(l)) = (find(&per_blade_global, key), find(&per_blade, key)) {
             println!(
-                "per blade, N = {} {} ND against N = 30 1 ND (banded, front walk, fastest repetitions): {:.2}×",
+                "local Newton steps, N = {} {} ND: cost per step {:.3}× of global Newton steps",
                 key.0,
                 key.1,
-                x / b
+                l / g
             );
-            ratios.insert(format!("{}_{}nd_vs_30", key.0, key.1), (x / b).into());
+            ratios.insert(
+                format!("local_vs_global_{}_{}nd", key.0, key.1),
+                (l / g).into(),
+            );
         }
     }
     println!(

@@ -257,3 +257,66 @@ fn banded_diagonal_of_three_dof_contacts_equals_the_dense_one() {
         "banded {b} vs dense {d}"
     );
 }
+
+/// Local Newton steps (`MoreauJeanSettings::local_newton`, `docs/model.md`
+/// "Local Newton steps") restrict the Newton steps after the first of a time
+/// step to the contacts not yet within the stopping test and those coupled
+/// to them; the stopping test stays the per-contact test of the whole
+/// problem (MJ-7). Oracle: the same run with every Newton step solved on all
+/// contacts by the block LU of (MJ-9) (an independent factorisation of the
+/// full system, not the local block elimination). The per-contact
+/// dissipated energy — the quantity of the 1 % accuracy — must agree
+/// to far below that (measured: 6.5·10⁻¹⁰ relative on 300 blades over 2000
+/// steps, `examples/nonsmooth_cost.rs` set-up), the stick times to one step,
+/// and local steps must actually have been taken.
+#[test]
+fn local_newton_steps_give_the_global_solution_within_the_tolerance() {
+    let n = 300;
+    let steps = 800;
+    let h = 5e-3;
+    let sys = ring(n, 1.0);
+    let go = |local: bool| {
+        let s = MoreauJeanSettings::new(h)
+            .unwrap()
+            .delassus(DelassusForm::Banded)
+            .record_every(100)
+            .max_iterations(2 * n + 100, 20)
+            .local_newton(local);
+        let mut mj = MoreauJean::new(&sys, s).unwrap();
+        mj.run(&vec![0.0; n], &vec![0.0; n], (0.0, steps as f64 * h))
+            .unwrap()
+    };
+    let (local, global) = (go(true), go(false));
+    let (sl, sg) = (local.stats(), global.stats());
+    println!("local {sl:?}\nglobal {sg:?}");
+    assert_eq!(sg.local_newton, 0);
+    assert!(
+        sl.local_newton * 5 > sl.newton,
+        "local steps taken: {} of {}",
+        sl.local_newton,
+        sl.newton
+    );
+    assert!(sl.max_residual <= 1e-10 && sg.max_residual <= 1e-10);
+    let emax = (0..n)
+        .map(|j| global.dissipated_energy(j).abs())
+        .fold(0.0, f64::max);
+    assert!(emax > 0.0);
+    let (mut de, mut dt) = (0.0f64, 0.0f64);
+    for j in 0..n {
+        de = de.max((local.dissipated_energy(j) - global.dissipated_energy(j)).abs() / emax);
+        dt = dt.max((local.stick_time(j) - global.stick_time(j)).abs());
+    }
+    let k = local.len() - 1;
+    let dq = (0..n)
+        .map(|i| (local.q(k)[i] - global.q(k)[i]).abs())
+        .fold(0.0, f64::max);
+    println!(
+        "dissipated energy per contact: {de:.2e} of the largest; stick time {dt:.2e}; q {dq:.2e}"
+    );
+    assert!(de < 1e-7, "dissipated energy per contact differs by {de:e}");
+    assert!(dt <= h * 1.000001, "stick time differs by {dt}");
+    assert!(dq < 1e-8, "end positions differ by {dq}");
+    // the iteration count is the global one's: the local step is the
+    // Newton step to round-off
+    assert!(sl.iterations.abs_diff(sg.iterations) * 100 <= sg.iterations);
+}

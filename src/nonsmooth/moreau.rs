@@ -46,6 +46,7 @@ pub struct MoreauJeanSettings {
     allow_non_unique: bool,
     delassus: DelassusForm,
     front_walk: bool,
+    local_newton: bool,
 }
 
 impl MoreauJeanSettings {
@@ -66,6 +67,7 @@ impl MoreauJeanSettings {
             allow_non_unique: false,
             delassus: DelassusForm::Auto,
             front_walk: true,
+            local_newton: true,
         })
     }
     /// The θ of (MJ-1), `½ ≤ θ ≤ 1` (`θ < ½` is unstable on the smooth part).
@@ -151,6 +153,30 @@ impl MoreauJeanSettings {
     /// Whether front walks are on ([`Self::front_walk`]).
     pub fn front_walk_enabled(&self) -> bool {
         self.front_walk
+    }
+    /// Whether Newton steps after the first of a step are restricted to
+    /// the contacts whose residual is not yet within the tolerance and the
+    /// contacts coupled to them (default `true`; banded Delassus path only,
+    /// module docs, "Local Newton steps"). The stopping test is the same
+    /// per-contact test of the whole problem either way (eq. MJ-7); `false`
+    /// solves every Newton step on all contacts.
+    ///
+    /// ```
+    /// use stickslip::nonsmooth::MoreauJeanSettings;
+    /// let global = MoreauJeanSettings::new(1e-3)?.local_newton(false);
+    /// assert!(!global.local_newton_enabled());
+    /// assert!(MoreauJeanSettings::new(1e-3)?.local_newton_enabled());
+    /// # Ok::<(), stickslip::Error>(())
+    /// ```
+    pub fn local_newton(self, enabled: bool) -> Self {
+        Self {
+            local_newton: enabled,
+            ..self
+        }
+    }
+    /// Whether local Newton steps are on ([`Self::local_newton`]).
+    pub fn local_newton_enabled(&self) -> bool {
+        self.local_newton
     }
     /// How the Delassus operator is held ([`DelassusForm`]; default `Auto`).
     pub fn delassus(self, form: DelassusForm) -> Self {
@@ -714,6 +740,7 @@ impl<L: SetValuedLaw, E: Excitation> MoreauJean<'_, L, E> {
             newton: s.newton,
             sweeps: s.sweeps,
             front_walk: s.front_walk,
+            local_newton: s.local_newton,
         };
         let rep = match &mut self.form {
             Form::Dense { del, .. } => self.solver.solve(
@@ -1012,6 +1039,8 @@ pub struct RunStats {
     pub max_iterations: usize,
     /// Newton steps (linear solves), summed.
     pub newton: usize,
+    /// Local Newton steps ([`OneStepReport::local_newton`]), summed.
+    pub local_newton: usize,
     /// Gauss–Seidel sweeps, summed.
     pub sweeps: usize,
     /// Steps that needed the Gauss–Seidel fallback.
@@ -1026,6 +1055,7 @@ impl RunStats {
         self.iterations += r.iterations;
         self.max_iterations = self.max_iterations.max(r.iterations);
         self.newton += r.newton;
+        self.local_newton += r.local_newton;
         self.sweeps += r.sweeps;
         self.fallbacks += usize::from(r.fallback);
         self.max_residual = self.max_residual.max(r.residual);

@@ -85,7 +85,19 @@ pub(crate) struct Caps {
     /// Front walks (module docs) in the first [`FRONT_WALK_ITERATIONS`]
     /// iterations.
     pub(crate) front_walk: bool,
+    /// Local Newton steps (module docs) after the first iteration.
+    pub(crate) local_newton: bool,
 }
+
+/// A slipping contact's Newton row couples its impulse change to a
+/// neighbour's with weight at most `c = h N |g′| G_jj` (`|G_jk| ≤ G_jj` on
+/// equal bodies); the closure of a local Newton step walks through slipping
+/// contacts until the product of these weights falls below this.
+const LOCAL_COUPLING: f64 = 1e-17;
+
+/// Local Newton steps are taken while the closure holds at most this share
+/// of the contacts (`m / LOCAL_SHARE`).
+const LOCAL_SHARE: usize = 4;
 
 /// Iterations of a solve in which re-stuck contacts start a front walk;
 /// later iterations are the plain primal–dual active set, so a walk that
@@ -106,6 +118,9 @@ pub struct OneStepReport {
     pub iterations: usize,
     /// Newton steps (linear solves of a fixed mode set).
     pub newton: usize,
+    /// Of these, local Newton steps (restricted to the contacts not yet
+    /// within the tolerance and those coupled to them, module docs).
+    pub local_newton: usize,
     /// Projected Gauss–Seidel sweeps (0 unless the fallback ran).
     pub sweeps: usize,
     /// Whether the Gauss–Seidel fallback was needed.
@@ -137,6 +152,24 @@ pub(crate) trait Delassus {
     fn solve_rows(&mut self, alpha: &[f64], beta: &[f64], rhs: &mut [f64]) -> bool;
     /// `Σ_{k≠i} G_ik p_k`.
     fn offdiag_dot(&mut self, i: usize, p: &[f64]) -> f64;
+    /// [`Self::solve_rows`] restricted to the contacts with `active[i]`:
+    /// the others keep `δP_i = 0` (their entries of `rhs` must be 0 and are
+    /// returned 0). `None` where the operator has no local solve or the
+    /// active contacts are too many for one to pay; the caller then solves
+    /// all rows. `Some(false)` if singular.
+    /// Whether [`Self::solve_rows_local`] can return `Some`.
+    fn has_local_solve(&self) -> bool {
+        false
+    }
+    fn solve_rows_local(
+        &mut self,
+        _alpha: &[f64],
+        _beta: &[f64],
+        _rhs: &mut [f64],
+        _active: &[bool],
+    ) -> Option<bool> {
+        None
+    }
 }
 
 /// A dense Delassus operator with its Newton workspace.
@@ -210,6 +243,13 @@ pub(crate) struct RelaySolver {
     beta: Vec<f64>,
     res: Vec<f64>,
     step: Vec<f64>,
+    /// `g′(σ_i u_i)` of the slipping contacts at the last residual (the
+    /// Newton matrix reuses it: the same `u` and modes).
+    slope: Vec<f64>,
+    /// Contacts of a local Newton step.
+    active: Vec<bool>,
+    /// Contacts whose residual exceeds the tolerance.
+    dirty: Vec<bool>,
     u: Vec<f64>,
     p_save: Vec<f64>,
     mode_save: Vec<i8>,
@@ -228,6 +268,9 @@ impl RelaySolver {
             beta: vec![0.0; m],
             res: vec![0.0; m],
             step: vec![0.0; m],
+            slope: vec![0.0; m],
+            active: vec![false; m],
+            dirty: vec![false; m],
             u: vec![0.0; m],
             p_save: vec![0.0; m],
             mode_save: vec![STICK; m],
@@ -253,7 +296,8 @@ impl RelaySolver {
                 (self.u[i], self.u[i].abs() / g.diag(i))
             } else {
                 let s = f64::from(mode[i]);
-                let (gv, _) = laws[i].kinetic(s * self.u[i]);
+                let (gv, dg) = laws[i].kinetic(s * self.u[i]);
+                self.slope[i] = dg;
                 let r = p[i] - s * b[i] * gv;
                 (r, r.abs())
             };
@@ -302,6 +346,70 @@ impl RelaySolver {
                 }
             }
         }
+    }
+
+    /// The contacts of a local Newton step (module docs) into
+    /// `self.active`: every contact whose residual exceeds the tolerance,
+    /// and from each along the contact index in both directions the stuck
+    /// contacts next to it and the slipping contacts until the product of
+    /// their coupling weights `h N |g′| G_jj` falls below
+    /// [`LOCAL_COUPLING`]. `false` if they are more than `m /`
+    /// [`LOCAL_SHARE`] (a full step then pays), or none.
+    fn mark_local<D: Delassus>(&mut self, g: &D, b: &[f64], mode: &[i8], tol_abs: f64) -> bool {
+        let m = self.m;
+        self.active.fill(false);
+        let limit = m / LOCAL_SHARE;
+        let mut count = 0usize;
+        let mut any = false;
+        // total walk length capped: the closure is abandoned beyond it
+        let mut work = 0usize;
+        for i in 0..m {
+            let w = if mode[i] == STICK {
+                self.res[i].abs() / g.diag(i)
+            } else {
+                self.res[i].abs()
+            };
+            // NaN counts as dirty
+            self.dirty[i] = !(w <= tol_abs);
+        }
+        for i in 0..m {
+            if self.dirty[i] {
+                any = true;
+                if !self.active[i] {
+                    self.active[i] = true;
+                    count += 1;
+                }
+                for dir in [1usize, m - 1] {
+                    let mut prod = 1.0;
+                    let mut j = (i + dir) % m;
+                    while j != i {
+                        work += 1;
+                        if work > 2 * m {
+                            return false;
+                        }
+                        if !self.active[j] {
+                            self.active[j] = true;
+                            count += 1;
+                        }
+                        // the walk of that contact covers the rest
+                        if self.dirty[j] {
+                            break;
+                        }
+                        if mode[j] != STICK {
+                            prod *= b[j] * self.slope[j].abs() * g.diag(j);
+                            if !(prod >= LOCAL_COUPLING) {
+                                break;
+                            }
+                        }
+                        j = (j + dir) % m;
+                    }
+                }
+                if count > limit {
+                    return false;
+                }
+            }
+        }
+        any
     }
 
     /// Solves the one-step problem; `p`, `mode` carry the warm start in and
@@ -423,8 +531,8 @@ impl RelaySolver {
                     self.alpha[i] = -1.0;
                     self.beta[i] = -shift;
                 } else {
-                    let s = f64::from(mode[i]);
-                    let (_, dg) = laws[i].kinetic(s * self.u[i]);
+                    // g′(σ_i u_i) from the residual just evaluated (same u, modes)
+                    let dg = self.slope[i];
                     // a slope below any effect on the step (and clear of
                     // subnormal arithmetic) counts as zero
                     let dg = if (b[i] * dg).abs() < 1e-200 { 0.0 } else { dg };
@@ -437,7 +545,36 @@ impl RelaySolver {
                 self.step[i] = -self.res[i];
             }
             rep.newton += 1;
-            if !g.solve_rows(&self.alpha, &self.beta, &mut self.step) {
+            let local = caps.local_newton
+                && evals > 1
+                && g.has_local_solve()
+                && self.mark_local(g, b, mode, tol_abs);
+            let solved = match local {
+                true => {
+                    for i in 0..m {
+                        if !self.active[i] {
+                            self.step[i] = 0.0;
+                        }
+                    }
+                    let r =
+                        g.solve_rows_local(&self.alpha, &self.beta, &mut self.step, &self.active);
+                    if r.is_none() {
+                        for i in 0..m {
+                            self.step[i] = -self.res[i];
+                        }
+                    }
+                    r
+                }
+                false => None,
+            };
+            let solved = match solved {
+                Some(ok) => {
+                    rep.local_newton += 1;
+                    ok
+                }
+                None => g.solve_rows(&self.alpha, &self.beta, &mut self.step),
+            };
+            if !solved {
                 break;
             }
             for i in 0..m {
@@ -504,12 +641,18 @@ fn residual<L: SetValuedLaw, D: Delassus>(
     let mut worst: f64 = 0.0;
     for i in 0..u.len() {
         let box_i = b[i] * laws[i].static_coefficient();
+        // the larger of the contact's two violations (not their sum: the
+        // mode update admits a stuck impulse up to `tol` beyond its box and
+        // a slip velocity up to `tol` reversed, beside an equation residual
+        // within `tol_abs`, and such a solution passes MJ-7's `tol`)
         let r = if mode[i] == STICK {
-            u[i].abs() / g.diag(i) + (p[i].abs() - box_i).max(0.0)
+            (u[i].abs() / g.diag(i)).max((p[i].abs() - box_i).max(0.0))
         } else {
             let s = f64::from(mode[i]);
             let (gv, _) = laws[i].kinetic(s * u[i]);
-            (p[i] - s * b[i] * gv).abs() + (-s * u[i]).max(0.0) / g.diag(i)
+            (p[i] - s * b[i] * gv)
+                .abs()
+                .max((-s * u[i]).max(0.0) / g.diag(i))
         };
         worst = worst.max(if r.is_nan() { f64::INFINITY } else { r });
     }
@@ -625,6 +768,7 @@ pub fn solve_relay(
         newton: 4,
         sweeps: 10_000,
         front_walk: true,
+        local_newton: true,
     };
     let mut op = DenseDelassus::new(g.clone());
     let rep = RelaySolver::new(m).solve(

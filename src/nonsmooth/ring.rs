@@ -78,6 +78,95 @@ pub(crate) struct Ring {
     y_step: Vec<f64>,
     /// Workspace of (MJ-9).
     z: Vec<f64>,
+    /// Bodies a local solve of (MJ-9) keeps on each side of an active
+    /// contact's anchor (beyond them `y = 0`): `d` with
+    /// `ρ^d / (1 − ρ) ≤ 10⁻¹⁷`, `ρ < 1` the largest off-diagonal row sum of
+    /// `W` over its diagonal (the entries of `W⁻¹` at distance `d` are at
+    /// most `ρ^d / (1 − ρ)` of the diagonal: Neumann series of the Jacobi
+    /// splitting). 0: no local solves (`W` not diagonally dominant, or the
+    /// halo longer than `n / 8`).
+    halo: usize,
+    /// Bodies of the segments of a local solve.
+    body_on: Vec<bool>,
+    /// Block Thomas workspace of a local solve: `D_k⁻¹ U_k` (b² per body)
+    /// and the forward-substituted right-hand side (b per body).
+    t_c: Vec<f64>,
+    t_x: Vec<f64>,
+}
+
+/// Bodies a local solve keeps beyond an active contact's anchor (see
+/// [`Ring`]'s `halo`), from the rows of `W`.
+fn local_halo(w: &DMatrix<f64>, n: usize) -> usize {
+    let mut rho: f64 = 0.0;
+    for i in 0..n {
+        let d = w[(i, i)];
+        let off: f64 = (0..n).filter(|&k| k != i).map(|k| w[(i, k)].abs()).sum();
+        if !(d > 0.0) {
+            return 0;
+        }
+        rho = rho.max(off / d);
+    }
+    if !(rho < 0.5) {
+        return 0;
+    }
+    let d = if rho == 0.0 {
+        1.0
+    } else {
+        ((1e-17 * (1.0 - rho)).ln() / rho.ln()).ceil().max(1.0)
+    };
+    if d > (n / 8) as f64 {
+        0
+    } else {
+        d as usize
+    }
+}
+
+/// Solves `a x = r` for the `b × b` row-major `a` and `cols` right-hand
+/// columns `r` (row-major `b × cols`) by Gaussian elimination with partial
+/// pivoting, in place (`r` becomes `x`); `false` on a zero or non-finite pivot.
+fn small_solve(b: usize, a: &mut [f64], r: &mut [f64], cols: usize) -> bool {
+    for k in 0..b {
+        let mut piv = k;
+        for i in k + 1..b {
+            if a[i * b + k].abs() > a[piv * b + k].abs() {
+                piv = i;
+            }
+        }
+        let pk = a[piv * b + k];
+        if pk == 0.0 || !pk.is_finite() {
+            return false;
+        }
+        if piv != k {
+            for c in 0..b {
+                a.swap(k * b + c, piv * b + c);
+            }
+            for c in 0..cols {
+                r.swap(k * cols + c, piv * cols + c);
+            }
+        }
+        for i in k + 1..b {
+            let f = a[i * b + k] / pk;
+            if f == 0.0 {
+                continue;
+            }
+            for c in k..b {
+                a[i * b + c] -= f * a[k * b + c];
+            }
+            for c in 0..cols {
+                r[i * cols + c] -= f * r[k * cols + c];
+            }
+        }
+    }
+    for k in (0..b).rev() {
+        for c in 0..cols {
+            let mut acc = r[k * cols + c];
+            for j in k + 1..b {
+                acc -= a[k * b + j] * r[j * cols + c];
+            }
+            r[k * cols + c] = acc / a[k * b + k];
+        }
+    }
+    true
 }
 
 /// Cyclic distance of dofs `i`, `k` on a ring of `n` (plain distance if `n < 3`).
@@ -198,6 +287,7 @@ impl Ring {
         let w_diag = (0..n).map(|i| w[(i, i)]).collect();
         let w_off = (0..n.saturating_sub(1)).map(|i| w[(i, i + 1)]).collect();
         let w_corner = if cyclic { w[(0, n - 1)] } else { 0.0 };
+        let halo = local_halo(w, n);
         Some(Self {
             n,
             bs,
@@ -214,6 +304,10 @@ impl Ring {
             yp: vec![0.0; n],
             y_step: vec![0.0; n],
             z: vec![0.0; bs * n],
+            halo,
+            body_on: vec![false; n],
+            t_c: vec![0.0; bs * bs * n],
+            t_x: vec![0.0; bs * n],
         })
     }
 
@@ -475,6 +569,159 @@ impl Delassus for Ring {
         for ((o, row), &uf) in u.iter_mut().zip(&self.rows).zip(u_free) {
             *o = uf - row.iter().map(|&(i, wt)| wt * y[i]).sum::<f64>();
         }
+    }
+
+    fn has_local_solve(&self) -> bool {
+        self.halo > 0
+    }
+
+    fn solve_rows_local(
+        &mut self,
+        alpha: &[f64],
+        beta: &[f64],
+        rhs: &mut [f64],
+        active: &[bool],
+    ) -> Option<bool> {
+        let (n, bs) = (self.n, self.bs);
+        if self.halo == 0 {
+            return None;
+        }
+        let cyclic = self.kkt.is_cyclic();
+        // bodies: every active contact's anchor ± (halo + 1)
+        self.body_on.fill(false);
+        let reach = self.halo + 1;
+        for (j, _) in active.iter().enumerate().filter(|e| *e.1) {
+            let a = self.slot[j] / bs;
+            let (lo, hi) = if cyclic {
+                (a + n - reach, a + n + reach)
+            } else {
+                (n + a.saturating_sub(reach), n + (a + reach).min(n - 1))
+            };
+            for k in lo..=hi {
+                self.body_on[k % n] = true;
+            }
+        }
+        if self.body_on.iter().filter(|&&o| o).count() > n / 2 {
+            return None;
+        }
+        // contact rows of the segments: active ones of this Newton step,
+        // the others `δP = 0`
+        for (j, row) in self.rows.iter().enumerate() {
+            let s = self.slot[j];
+            if !self.body_on[s / bs] {
+                continue;
+            }
+            let (a, d) = if active[j] {
+                (alpha[j], beta[j])
+            } else {
+                (0.0, 1.0)
+            };
+            for &(i, wt) in row {
+                // inside the structure: checked by `solve_rows` at set-up
+                if let Some(e) = self.kkt.entry_mut(s, bs * i) {
+                    *e = -a * wt;
+                }
+            }
+            if let Some(e) = self.kkt.entry_mut(s, s) {
+                *e = -d;
+            }
+        }
+        // right-hand side of `kkt z = −rhs` (kkt holds − the matrix of
+        // MJ-9): 0 in the rows of `W` and of dummy and inactive contacts
+        for i in 0..n {
+            if self.body_on[i] {
+                self.z[bs * i..bs * (i + 1)].fill(0.0);
+            }
+        }
+        for (j, &s) in self.slot.iter().enumerate() {
+            if active[j] {
+                self.z[s] = -rhs[j];
+            }
+        }
+        let b2 = bs * bs;
+        let mut ok = true;
+        // block Thomas on every segment (a maximal run of marked bodies),
+        // `y = 0` beyond its ends
+        for start in 0..n {
+            let prev = if start == 0 { n - 1 } else { start - 1 };
+            let opens = self.body_on[start] && (!self.body_on[prev] || (!cyclic && start == 0));
+            if !opens {
+                continue;
+            }
+            let mut len = 0usize;
+            while len < n && self.body_on[(start + len) % n] && (cyclic || start + len < n) {
+                len += 1;
+            }
+            for k in 0..len {
+                let i = (start + k) % n;
+                let mut a = [0.0; MAX_BLOCK * MAX_BLOCK];
+                let mut r = [0.0; MAX_BLOCK * (MAX_BLOCK + 1)];
+                let cols = bs + 1;
+                a[..b2].copy_from_slice(self.kkt.diagonal_block(i));
+                let up = self.kkt.upper_block(i);
+                for row in 0..bs {
+                    for c in 0..bs {
+                        r[row * cols + c] = if k + 1 < len { up[row * bs + c] } else { 0.0 };
+                    }
+                    r[row * cols + bs] = self.z[bs * i + row];
+                }
+                if k > 0 {
+                    // D_k = A_k − L_k C_{k−1}, r_k −= L_k x_{k−1}
+                    let lw = self.kkt.lower_block(i);
+                    let c_prev = &self.t_c[(k - 1) * b2..k * b2];
+                    let x_prev = &self.t_x[(k - 1) * bs..k * bs];
+                    for row in 0..bs {
+                        for t in 0..bs {
+                            let l = lw[row * bs + t];
+                            if l == 0.0 {
+                                continue;
+                            }
+                            for c in 0..bs {
+                                a[row * bs + c] -= l * c_prev[t * bs + c];
+                            }
+                            r[row * cols + bs] -= l * x_prev[t];
+                        }
+                    }
+                }
+                if !small_solve(bs, &mut a[..b2], &mut r[..bs * cols], cols) {
+                    ok = false;
+                    break;
+                }
+                for row in 0..bs {
+                    for c in 0..bs {
+                        self.t_c[k * b2 + row * bs + c] = r[row * cols + c];
+                    }
+                    self.t_x[k * bs + row] = r[row * cols + bs];
+                }
+            }
+            if !ok {
+                break;
+            }
+            // back substitution: z_k = x_k − C_k z_{k+1}
+            for k in (0..len).rev() {
+                let i = (start + k) % n;
+                for row in 0..bs {
+                    let mut v = self.t_x[k * bs + row];
+                    if k + 1 < len {
+                        let inext = (start + k + 1) % n;
+                        for c in 0..bs {
+                            v -= self.t_c[k * b2 + row * bs + c] * self.z[bs * inext + c];
+                        }
+                    }
+                    self.z[bs * i + row] = v;
+                }
+            }
+        }
+        if !ok {
+            return Some(false);
+        }
+        for (i, y) in self.y_step.iter_mut().enumerate() {
+            *y = if self.body_on[i] { self.z[bs * i] } else { 0.0 };
+        }
+        for (j, &s) in self.slot.iter().enumerate() {
+            rhs[j] = if active[j] { self.z[s] } else { 0.0 };
+        }
+        Some(rhs.iter().all(|v| v.is_finite()))
     }
 
     fn offdiag_dot(&mut self, i: usize, p: &[f64]) -> f64 {
