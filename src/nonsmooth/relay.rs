@@ -355,6 +355,7 @@ impl RelaySolver {
     /// their coupling weights `h N |g′| G_jj` falls below
     /// [`LOCAL_COUPLING`]. `false` if they are more than `m /`
     /// [`LOCAL_SHARE`] (a full step then pays), or none.
+    #[allow(clippy::needless_range_loop)]
     fn mark_local<D: Delassus>(&mut self, g: &D, b: &[f64], mode: &[i8], tol_abs: f64) -> bool {
         let m = self.m;
         self.active.fill(false);
@@ -370,7 +371,7 @@ impl RelaySolver {
                 self.res[i].abs()
             };
             // NaN counts as dirty
-            self.dirty[i] = !(w <= tol_abs);
+            self.dirty[i] = w.is_nan() || w > tol_abs;
         }
         for i in 0..m {
             if self.dirty[i] {
@@ -397,7 +398,7 @@ impl RelaySolver {
                         }
                         if mode[j] != STICK {
                             prod *= b[j] * self.slope[j].abs() * g.diag(j);
-                            if !(prod >= LOCAL_COUPLING) {
+                            if prod.is_nan() || prod < LOCAL_COUPLING {
                                 break;
                             }
                         }

@@ -101,12 +101,12 @@ fn local_halo(w: &DMatrix<f64>, n: usize) -> usize {
     for i in 0..n {
         let d = w[(i, i)];
         let off: f64 = (0..n).filter(|&k| k != i).map(|k| w[(i, k)].abs()).sum();
-        if !(d > 0.0) {
+        if d.is_nan() || d <= 0.0 {
             return 0;
         }
         rho = rho.max(off / d);
     }
-    if !(rho < 0.5) {
+    if rho.is_nan() || rho >= 0.5 {
         return 0;
     }
     let d = if rho == 0.0 {
