@@ -20,7 +20,10 @@
 //!   RODAS4 step's factorisation), against the full monodromy and the full
 //!   shooting with the same integrator (rtol 1e-10).
 //!
-//! The default mode also runs the columns' error test with the old
+//! The default mode also runs the monodromy without kink stepping
+//! ([`Rodas4Variational::without_kink_stepping`]: the steps straddle the
+//! `v_rel = 0` kinks of the LuGre Jacobian, the code before it; bit-identical
+//! on the smooth arctangent law), the columns' error test with the old
 //! entrywise weighting ([`ColumnWeighting::Entrywise`]) beside the default,
 //! and the default monodromy with the columns solved one at a time through
 //! the velocity-condensed step factors ([`ColumnSolve::OneAtATime`], the code
@@ -160,6 +163,8 @@ fn run<L: FrictionLaw + Clone>(
     let (mut full_b, mut block_factors, mut steps_rb) = (vec![], None, 0);
     let (mut full_e, mut entrywise, mut steps_re, mut retakes_e, mut retakes_n) =
         (vec![], None, 0, 0, 0);
+    let (mut full_k, mut straddling, mut steps_rk, mut retakes_k, mut landings) =
+        (vec![], None, 0, 0, 0);
     for _ in 0..repeat.max(1) {
         if explicit {
             let (s, tr) = timed(|| {
@@ -196,7 +201,16 @@ fn run<L: FrictionLaw + Clone>(
         let (s, fr) = timed(|| monodromy(&chain, &mut rv, t0, &y0, t))?;
         full_r.push(s);
         steps_rm = Stepper::stats(&rv).accepted;
+        landings = rv.kink_landings();
         new = Some(fr.monodromy);
+        // the steps straddling the kinks of the Jacobian (the code before
+        // kink stepping; identical to the default on a smooth law)
+        let mut rk = Rodas4Variational::new(Rodas4::new(tol)).without_kink_stepping();
+        let (s, fk) = timed(|| monodromy(&chain, &mut rk, t0, &y0, t))?;
+        full_k.push(s);
+        steps_rk = Stepper::stats(&rk).accepted;
+        retakes_k = rk.column_retakes();
+        straddling = Some(fk.monodromy);
         let mut re = Rodas4Variational::new(Rodas4::new(tol))
             .with_column_weighting(ColumnWeighting::Entrywise);
         let (s, fe) = timed(|| monodromy(&chain, &mut re, t0, &y0, t))?;
@@ -231,8 +245,10 @@ fn run<L: FrictionLaw + Clone>(
         Some(m) => m,
         None => {
             let tight = Rodas4::new(Tolerances::new(1e-9, 1e-11)?);
-            let tight =
-                Rodas4Variational::new(tight).with_column_weighting(ColumnWeighting::Entrywise);
+            // the code before kink stepping, 10× tighter: independent of it
+            let tight = Rodas4Variational::new(tight)
+                .with_column_weighting(ColumnWeighting::Entrywise)
+                .without_kink_stepping();
             monodromy(&chain, &mut { tight }, t0, &y0, t)?.monodromy
         }
     };
@@ -240,6 +256,10 @@ fn run<L: FrictionLaw + Clone>(
     let deviation_e = (&entrywise.unwrap_or_default() - &reference).norm() / reference.norm();
     let fe = min(&full_e);
     let deviation_s = (&state_steps.unwrap_or_default() - &reference).norm() / reference.norm();
+    let straddling = straddling.unwrap_or_default();
+    let deviation_k = (&straddling - &reference).norm() / reference.norm();
+    let straddling_identical = straddling == new;
+    let fk = min(&full_k);
     let fs = min(&full_s);
     // bits: the interleaved condensed solve against one at a time
     let one_at_a_time = one_at_a_time.unwrap_or_default();
@@ -261,7 +281,12 @@ fn run<L: FrictionLaw + Clone>(
          \"block_factors_monodromy_s\": {fbk:.6}, \"block_factors_ratio\": {:.1}, \
          \"block_factors_steps\": {steps_rb}, \"block_factors_vs_interleaved\": {deviation_b:.1e}, \
          \"interleaved_speedup_over_one_at_a_time\": {:.2}, \
-         \"interleaved_speedup_over_block_factors\": {:.2}",
+         \"interleaved_speedup_over_block_factors\": {:.2}, \"kink_landings\": {landings}, \
+         \"straddling_monodromy_s\": {fk:.6}, \"straddling_ratio\": {:.1}, \
+         \"straddling_steps\": {steps_rk}, \"straddling_retakes\": {retakes_k}, \
+         \"straddling_deviation\": {deviation_k:.1e}, \
+         \"straddling_bit_identical\": {straddling_identical}, \
+         \"kink_stepping_speedup\": {:.2}",
         if explicit { "arctangent" } else { "lugre" },
         chain.dim(),
         fr / pr,
@@ -271,6 +296,8 @@ fn run<L: FrictionLaw + Clone>(
         fbk / pr,
         fo / fr,
         fbk / fr,
+        fk / pr,
+        fk / fr,
     );
     if explicit {
         let (pd, fd) = (min(&plain_d), min(&full_d));

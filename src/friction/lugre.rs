@@ -193,6 +193,12 @@ impl FrictionLaw for LuGre {
         1
     }
 
+    /// `|v|` in `g(v)` and in `σ0 |v| z / g(v)` (eq. 5): the partials jump at
+    /// `v = 0`, the coefficient and `ż` are continuous.
+    fn has_velocity_kink(&self) -> bool {
+        true
+    }
+
     #[inline]
     fn coefficient_and_rate(&self, c: &ContactState) -> (f64, f64) {
         let g = self.g.value(c.v_rel);

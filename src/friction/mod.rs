@@ -327,6 +327,17 @@ pub trait FrictionLaw: Debug + Send + Sync {
         false
     }
 
+    /// Whether the law's [`Self::partials`] jump at `v_rel = 0` while
+    /// [`Self::coefficient`] and [`Self::state_rate`] stay continuous there
+    /// (LuGre: `|v_rel|` in `g(v_rel)` and in `ż = v − σ0 |v| z / g(v)`,
+    /// eq. 5); `false` by default (smooth laws, and the set-valued and
+    /// switch laws, whose discontinuity is a mode switch instead). Systems
+    /// report such contacts as kink indicators
+    /// ([`OdeJacobian::jacobian_kinks`](crate::system::OdeJacobian::jacobian_kinks)).
+    fn has_velocity_kink(&self) -> bool {
+        false
+    }
+
     /// Energy `V(z)` stored in the contact per unit normal load (LuGre's bristle
     /// energy `σ0 z² / 2`); zero for laws without elastic storage.
     ///
@@ -414,6 +425,9 @@ impl<L: FrictionLaw + ?Sized> FrictionLaw for Box<L> {
     }
     fn needs_holding(&self) -> bool {
         (**self).needs_holding()
+    }
+    fn has_velocity_kink(&self) -> bool {
+        (**self).has_velocity_kink()
     }
     fn stored_energy(&self, z: f64) -> f64 {
         (**self).stored_energy(z)

@@ -774,7 +774,7 @@ fn crosses(a: f64, b: f64, direction: Direction) -> bool {
 /// Root of `g` on `[a, b]` with `g(a)·g(b) < 0` (or `g(b) = 0`) by the
 /// Illinois variant of regula falsi; returns a time on the `b` side of the
 /// root, within a few ulps of it.
-fn locate(
+pub(crate) fn locate(
     mut g: impl FnMut(f64) -> Result<f64>,
     mut a: f64,
     mut ga: f64,

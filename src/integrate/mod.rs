@@ -49,6 +49,7 @@ mod rosenbrock_w;
 pub(crate) use block_lu::InterleavedSolve;
 pub use block_lu::{BlockTridiagonalLu, GROWTH_LIMIT};
 pub use dopri5::{Dopri5, DEFAULT_STIFF_LIMIT};
+pub(crate) use driver::locate;
 pub use driver::{
     solve, solve_more, Direction, Event, EventRecord, EventSource, Failure, Output, SolveOptions,
     Trajectory, DEFAULT_MAX_OUTPUT, DEFAULT_MAX_STEPS,

@@ -6,7 +6,7 @@ use nalgebra::DMatrix;
 use super::{ParamFn, Variational};
 use crate::error::{Error, Result};
 use crate::integrate::rosenbrock::{A, ALPHA, C, DENSE, GAMMA_I};
-use crate::integrate::{check_dense, Integrator, InterleavedSolve, Rodas4, Stats, Stepper};
+use crate::integrate::{check_dense, locate, Integrator, InterleavedSolve, Rodas4, Stats, Stepper};
 use crate::system::{BlockTridiagonal, OdeJacobian, OdeSystem};
 
 /// What [`Rodas4Variational`] needs of an augmented system `(y, columns)`:
@@ -47,8 +47,90 @@ pub const MAX_DENSE_VARIATIONAL_DIM: usize = 512;
 /// Most retakes of one step for the columns' error test.
 const MAX_RETAKES: usize = 8;
 
+/// Most kink indicators per state entry [`Rodas4Variational`] accepts
+/// ([`OdeJacobian::jacobian_kinks`]; its buffers are sized by them).
+pub const MAX_KINKS_PER_STATE: usize = 16;
+
 /// Columns propagated together, interleaved (the remainder 4, 2, 1 at a time).
 const CHUNK: usize = 8;
+
+/// Most retakes of a step landed on a kink crossing whose retaken state is
+/// not yet past the kink (each moves the landing a little later).
+const MAX_NUDGES: usize = 3;
+
+/// Largest shift of a stage argument towards the step's start (as a fraction
+/// of its distance) that puts it back on the step's side of a kink.
+const MAX_SIDE_SHIFT: f64 = 0.25;
+
+/// Moves the stage argument `y` (at time `t`) of a step from `y0` back onto
+/// the side `sides[k]` of every kink indicator `k` it lies just across: to the
+/// point of the segment towards `y0` where the indicator has that side (root
+/// on the segment, bounded search), if that is within [`MAX_SIDE_SHIFT`] of
+/// the segment; otherwise `y` is left as it is. A stage Jacobian then has
+/// the one-sided value of the step's side even where the stage argument ends
+/// a few rounding errors beyond the crossing the step was landed on.
+fn onto_sides<S: OdeJacobian + ?Sized>(
+    sys: &S,
+    t: f64,
+    y: &mut [f64],
+    y0: &[f64],
+    sides: &[f64],
+    mix: &mut [f64],
+) -> Result<()> {
+    for (k, &side) in sides.iter().enumerate() {
+        if side == 0.0 {
+            continue;
+        }
+        let g = sys.jacobian_kink(k, t, y);
+        if side * g > 0.0 {
+            continue;
+        }
+        let g1 = sys.jacobian_kink(k, t, y0);
+        if side * g1 <= 0.0 || !g.is_finite() {
+            continue;
+        }
+        let y_now: &[f64] = y;
+        let mu = locate(
+            |mu| {
+                for ((m, a), b) in mix.iter_mut().zip(y_now).zip(y0) {
+                    *m = a + mu * (b - a);
+                }
+                Ok(sys.jacobian_kink(k, t, mix))
+            },
+            0.0,
+            g,
+            1.0,
+            g1,
+        )?;
+        // the root search may end on the surface itself (an indicator
+        // exactly zero, where the Jacobian is neither side's): move on until
+        // the point is strictly on the side, in at most 64 doublings
+        let mut mu = mu;
+        for _ in 0..64 {
+            if !(mu <= MAX_SIDE_SHIFT) {
+                break;
+            }
+            for ((m, a), b) in mix.iter_mut().zip(y.iter()).zip(y0) {
+                *m = a + mu * (b - a);
+            }
+            if side * sys.jacobian_kink(k, t, mix) > 0.0 {
+                y.copy_from_slice(mix);
+                break;
+            }
+            mu = (2.0 * mu).max(f64::EPSILON);
+        }
+    }
+    Ok(())
+}
+
+/// Whether every kink indicator at `(t, y)` is on its side `sides[k]` (or the
+/// side is undecided, `0`).
+fn on_sides<S: OdeJacobian + ?Sized>(sys: &S, t: f64, y: &[f64], sides: &[f64]) -> bool {
+    sides
+        .iter()
+        .enumerate()
+        .all(|(k, &side)| side == 0.0 || side * sys.jacobian_kink(k, t, y) > 0.0)
+}
 
 /// A Jacobian-like matrix in the storage the system provides.
 #[derive(Debug, Clone)]
@@ -260,6 +342,11 @@ struct Work {
     cont: [Vec<f64>; 2],
     /// Extra Jacobian evaluations (added to the integrator's count).
     jacobians: usize,
+    /// Side (sign) of each kink indicator at the step's start, `0` where it
+    /// is zero; empty without kink stepping.
+    sides: Vec<f64>,
+    /// State scratch of the side search.
+    mix: Vec<f64>,
 }
 
 /// RODAS4 on a [`Variational`] system: the state by [`Rodas4`] with its own
@@ -363,6 +450,16 @@ pub struct Rodas4Variational {
     weighting: ColumnWeighting,
     /// How the columns are solved with condensed step factors.
     solve: ColumnSolve,
+    /// Whether steps end on the zero crossings of the system's kink
+    /// indicators (default; a no-op for systems without any).
+    kink_stepping: bool,
+    /// Kink indicators `κ_k(t, y)` at the current time (empty without
+    /// kink stepping or indicators).
+    kinks: Vec<f64>,
+    /// Dense-output state for the root search.
+    ybuf: Vec<f64>,
+    /// Steps shortened onto a kink crossing.
+    landings: usize,
 }
 
 /// How [`Rodas4Variational`] solves the variational columns with a step's
@@ -429,6 +526,10 @@ impl Rodas4Variational {
             column_test: true,
             weighting: ColumnWeighting::default(),
             solve: ColumnSolve::default(),
+            kink_stepping: true,
+            kinks: Vec::new(),
+            ybuf: Vec::new(),
+            landings: 0,
         }
     }
     /// The state integrator.
@@ -490,6 +591,34 @@ impl Rodas4Variational {
     pub fn column_retakes(&self) -> usize {
         self.retakes
     }
+    /// Lets the steps straddle the kinks of the Jacobian
+    /// ([`OdeJacobian::jacobian_kinks`]) as before kink stepping existed
+    /// (for comparisons: the columns' error test then rejects the steps
+    /// across a kink, at a cost; `docs/performance.md`).
+    ///
+    /// ```
+    /// use stickslip::integrate::{Rodas4, Tolerances};
+    /// use stickslip::periodic::Rodas4Variational;
+    /// let r = Rodas4Variational::new(Rodas4::new(Tolerances::new(1e-8, 1e-10)?));
+    /// assert!(r.has_kink_stepping());
+    /// assert!(!r.without_kink_stepping().has_kink_stepping());
+    /// # Ok::<(), stickslip::Error>(())
+    /// ```
+    pub fn without_kink_stepping(self) -> Self {
+        Self {
+            kink_stepping: false,
+            ..self
+        }
+    }
+    /// Whether the steps end on the zero crossings of the kink indicators.
+    pub fn has_kink_stepping(&self) -> bool {
+        self.kink_stepping
+    }
+    /// Steps shortened since `init` to end on a zero crossing of a kink
+    /// indicator.
+    pub fn kink_landings(&self) -> usize {
+        self.landings
+    }
     #[cfg(test)]
     fn without_coupling(self) -> Self {
         Self {
@@ -550,6 +679,8 @@ impl Work {
             scratch: vec![0.0; n],
             cont: std::array::from_fn(|_| vec![0.0; n * cols]),
             jacobians: 0,
+            sides: Vec::new(),
+            mix: Vec::new(),
         })
     }
 
@@ -583,6 +714,19 @@ impl Work {
                 })
             }
         };
+        // the step's side of every kink indicator (kink stepping only): the
+        // stage Jacobians are one-sided limits from there
+        let kinked = !self.sides.is_empty();
+        for (i, side) in self.sides.iter_mut().enumerate() {
+            let g = sys.jacobian_kink(i, t0, y0);
+            *side = if g > 0.0 {
+                1.0
+            } else if g < 0.0 {
+                -1.0
+            } else {
+                0.0
+            };
+        }
         // stage Jacobians J(t₀ + α_s h, Y_s), Y_s = y₀ + Σ a_sj k_j
         for s in 0..6 {
             self.ytmp.copy_from_slice(y0);
@@ -590,6 +734,10 @@ impl Work {
                 for (y, kv) in self.ytmp.iter_mut().zip(kj) {
                     *y += a * kv;
                 }
+            }
+            if kinked && s > 0 {
+                let ts = t0 + ALPHA[s] * h;
+                onto_sides(sys, ts, &mut self.ytmp, y0, &self.sides, &mut self.mix)?;
             }
             self.a[s].eval(sys, t0 + ALPHA[s] * h, &self.ytmp)?;
             if let Some(f) = param_fn {
@@ -626,9 +774,23 @@ impl Work {
                 let kn = k[s].iter().fold(0.0f64, |m, v| m.max(v.abs()));
                 let mut used = false;
                 if kn > 0.0 && kn.is_finite() {
-                    let eps = f64::EPSILON.sqrt() * scale / kn;
+                    let mut eps = f64::EPSILON.sqrt() * scale / kn;
                     for ((y, a), kv) in self.ytmp.iter_mut().zip(y0).zip(&k[s]) {
                         *y = a + eps * kv;
+                    }
+                    if kinked && !on_sides(sys, t0, &self.ytmp, &self.sides) {
+                        // a kink just ahead of y₀: the backward difference
+                        // keeps the step's side
+                        for ((y, a), kv) in self.ytmp.iter_mut().zip(y0).zip(&k[s]) {
+                            *y = a - eps * kv;
+                        }
+                        if on_sides(sys, t0, &self.ytmp, &self.sides) {
+                            eps = -eps;
+                        } else {
+                            for ((y, a), kv) in self.ytmp.iter_mut().zip(y0).zip(&k[s]) {
+                                *y = a + eps * kv;
+                            }
+                        }
                     }
                     tmp.eval(sys, t0, &self.ytmp)?;
                     self.jacobians += 1;
@@ -832,8 +994,96 @@ impl Rodas4Variational {
         self.z = z0.to_vec();
         self.z_prev = z0.to_vec();
         self.retakes = 0;
+        self.landings = 0;
+        let kinks = if self.kink_stepping {
+            var.base().jacobian_kinks()
+        } else {
+            0
+        };
+        if kinks > n.max(1) * MAX_KINKS_PER_STATE {
+            return Err(Error::Unsupported {
+                what: "Rodas4Variational kink stepping with more kink indicators than this",
+                reason: "at most periodic::MAX_KINKS_PER_STATE indicators per state entry",
+            });
+        }
+        self.kinks = vec![0.0; kinks];
+        self.work.sides = vec![0.0; kinks];
+        self.work.mix = vec![0.0; if kinks > 0 { n } else { 0 }];
+        self.ybuf = vec![0.0; if kinks > 0 { n } else { 0 }];
+        self.read_kinks(var.base());
         self.ready = true;
         Ok(())
+    }
+
+    /// The kink indicators at the current state into `self.kinks`.
+    fn read_kinks<S: OdeJacobian + ?Sized>(&mut self, sys: &S) {
+        let (t, y) = (self.rodas.t(), self.rodas.state());
+        for (k, g) in self.kinks.iter_mut().enumerate() {
+            *g = sys.jacobian_kink(k, t, y);
+        }
+    }
+
+    /// After an accepted state step: where a kink indicator changed sign
+    /// over it, the step is retaken to end on the earliest zero crossing
+    /// (located on the step's dense output), a little later if the retaken
+    /// state is not yet past it. Returns whether the step was shortened.
+    fn land_on_kink<S: OdeJacobian + ?Sized>(&mut self, sys: &S) -> Result<bool> {
+        let (tp, tn) = (self.rodas.t_prev(), self.rodas.t());
+        let slack = 64.0 * f64::EPSILON * tn.abs().max(1.0);
+        let mut first: Option<(f64, usize, f64)> = None;
+        for k in 0..self.kinks.len() {
+            let g0 = self.kinks[k];
+            let g1 = sys.jacobian_kink(k, tn, self.rodas.state());
+            if !(g0 * g1 < 0.0) {
+                // no sign change at the ends (a touch without crossing, a
+                // zero at an end, or a non-finite value left to the state)
+                continue;
+            }
+            let (mut b, mut gb) = (tn, g1);
+            if let Some((tc, _, _)) = first {
+                self.rodas.interpolate(tc, &mut self.ybuf)?;
+                let gc = sys.jacobian_kink(k, tc, &self.ybuf);
+                if !(g0 * gc < 0.0) {
+                    continue; // crosses at or after the earliest crossing so far
+                }
+                (b, gb) = (tc, gc);
+            }
+            let (rodas, ybuf) = (&self.rodas, &mut self.ybuf);
+            let tc = locate(
+                |t| {
+                    rodas.interpolate(t, ybuf)?;
+                    Ok(sys.jacobian_kink(k, t, ybuf))
+                },
+                tp,
+                g0,
+                b,
+                gb,
+            )?;
+            first = Some((tc, k, (g1 - g0) / (tn - tp)));
+        }
+        let Some((tc, k, slope)) = first else {
+            return Ok(false);
+        };
+        if tn - tc <= slack || tc <= tp {
+            return Ok(false); // on the step's end already
+        }
+        let g0 = self.kinks[k];
+        let mut t_land = tc;
+        for _ in 0..MAX_NUDGES {
+            Integrator::<S>::retake(&mut self.rodas, sys, t_land)?;
+            let g = sys.jacobian_kink(k, t_land, self.rodas.state());
+            if g0 * g < 0.0 {
+                break;
+            }
+            // the retaken state is short of the kink by |g|: land later
+            let next = t_land + 2.0 * g.abs() / slope.abs() + slack;
+            if !(next < tn - slack) {
+                break;
+            }
+            t_land = next;
+        }
+        self.landings += 1;
+        Ok(true)
     }
 
     fn step_augmented<S, V>(&mut self, var: &V) -> Result<()>
@@ -846,6 +1096,9 @@ impl Rodas4Variational {
         Integrator::<S>::step(&mut self.rodas, var.base())?;
         if Stepper::stats(&self.rodas).accepted != before {
             self.z_prev.copy_from_slice(&self.z);
+            let h_state = self.rodas.t() - self.rodas.t_prev();
+            // end the step on the first kink crossing (kink stepping)
+            let landed = !self.kinks.is_empty() && self.land_on_kink(var.base())?;
             // the columns' own error test: a step too long for them is
             // retaken shorter (at most MAX_RETAKES times)
             for tries in 0.. {
@@ -869,7 +1122,13 @@ impl Rodas4Variational {
                         (0.9 * err.powf(-0.25)).clamp(0.2, 6.0)
                     };
                     let fac = if tries > 0 { fac.min(1.0) } else { fac };
-                    self.rodas.limit_next_step(fac * (tn - tp));
+                    // a step shortened onto a kink does not shrink the next one
+                    let h_ref = if landed && tries == 0 {
+                        h_state.max(tn - tp)
+                    } else {
+                        tn - tp
+                    };
+                    self.rodas.limit_next_step(fac * h_ref);
                     break;
                 }
                 let fac = (0.9 * err.powf(-0.25)).clamp(0.2, 0.9);
@@ -879,6 +1138,7 @@ impl Rodas4Variational {
         }
         let n = var.state_dim();
         self.z[..n].copy_from_slice(self.rodas.state());
+        self.read_kinks(var.base());
         Ok(())
     }
 
@@ -900,6 +1160,7 @@ impl Rodas4Variational {
         )?;
         let n = var.state_dim();
         self.z[..n].copy_from_slice(self.rodas.state());
+        self.read_kinks(var.base());
         Ok(())
     }
 
@@ -918,6 +1179,7 @@ impl Rodas4Variational {
         }
         Integrator::<S>::jump(&mut self.rodas, var.base(), &z[..var.state_dim()])?;
         self.z.copy_from_slice(z);
+        self.read_kinks(var.base());
         Ok(())
     }
 }

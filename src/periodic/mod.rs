@@ -99,7 +99,9 @@ use crate::integrate::{solve, Integrator, Output, SolveOptions};
 use crate::system::{BlockTridiagonal, OdeJacobian, OdeSystem};
 
 mod implicit;
-pub use implicit::{ColumnSolve, ColumnWeighting, Rodas4Variational, MAX_DENSE_VARIATIONAL_DIM};
+pub use implicit::{
+    ColumnSolve, ColumnWeighting, Rodas4Variational, MAX_DENSE_VARIATIONAL_DIM, MAX_KINKS_PER_STATE,
+};
 
 /// A system whose right-hand side depends on one scalar parameter `p` (the
 /// excitation frequency Ω, a normal load, a forcing amplitude), for the

@@ -388,6 +388,21 @@ macro_rules! chain_impls {
                 self.kernel().jacobian_chain(y, jac);
                 true
             }
+            fn jacobian_kinks(&self) -> usize {
+                let k = self.kernel();
+                if k.laws.iter().any(FrictionLaw::has_velocity_kink) {
+                    k.contacts()
+                } else {
+                    0
+                }
+            }
+            fn jacobian_kink(&self, j: usize, _t: f64, y: &[f64]) -> f64 {
+                let k = self.kernel();
+                match k.laws.get(j) {
+                    Some(law) if law.has_velocity_kink() => k.contact(j, y).v_rel,
+                    _ => 1.0,
+                }
+            }
         }
         impl<$(const $n: usize,)? L: FrictionLaw, E: Excitation> FrictionSystem for $t<$($n,)? L, E> {
             fn contacts(&self) -> usize {

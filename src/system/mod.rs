@@ -194,6 +194,44 @@ pub trait OdeJacobian: OdeSystem {
         let _ = (t, y, jac);
         false
     }
+
+    /// Number of **kink indicators**: scalar functions `κ_k(t, y)` whose
+    /// zeros are surfaces on which `∂F/∂y` jumps while `F` itself stays
+    /// continuous (the LuGre law's `|v_rel|` in `g(v_rel)` and in
+    /// `|v_rel| z / g(v_rel)`: `κ_j = v_rel,j`). `0` by default: the system
+    /// has none, and nothing changes for it.
+    ///
+    /// The variational integrator
+    /// [`Rodas4Variational`](crate::periodic::Rodas4Variational) ends its
+    /// steps on the zero crossings of these functions, so that no step's
+    /// Jacobian straddles a jump. Because `F` is continuous there
+    /// (`f⁺ − f⁻ = 0`), the saltation matrix of such a crossing is the
+    /// identity (Leine & Nijmeijer, *Dynamics and Bifurcations of
+    /// Non-Smooth Mechanical Systems*, 2004, ch. 7) and the columns pass it
+    /// unchanged. Unlike [`OdeSystem::guards`] the indicators change no mode.
+    ///
+    /// ```
+    /// use stickslip::prelude::*;
+    /// use stickslip::system::{ChainParams, OdeJacobian};
+    /// let wave = RampedHalfSine::running_wave(1.0, 0.1, 1.0, 4, 1)?;
+    /// let lugre = LuGre::new(Stribeck::new(0.4, 0.3, 0.01, 2.0)?, 1e4, 100.0, 0.0)?;
+    /// let chain = Chain::cyclic(4, lugre, wave.clone(), ChainParams::default())?;
+    /// assert_eq!(chain.jacobian_kinks(), 4); // one per contact: v_rel = 0
+    /// let atan = Arctangent::new(Stribeck::new(0.4, 0.3, 0.01, 2.0)?, 30.0)?;
+    /// let chain = Chain::cyclic(4, atan, wave, ChainParams::default())?;
+    /// assert_eq!(chain.jacobian_kinks(), 0); // smooth law
+    /// # Ok::<(), stickslip::Error>(())
+    /// ```
+    fn jacobian_kinks(&self) -> usize {
+        0
+    }
+
+    /// Value of kink indicator `k` (< [`Self::jacobian_kinks`]) at `(t, y)`:
+    /// its sign tells on which side of the kink surface `y` lies.
+    fn jacobian_kink(&self, k: usize, t: f64, y: &[f64]) -> f64 {
+        let _ = (k, t, y);
+        1.0
+    }
 }
 
 /// A mechanical system with friction contacts.
