@@ -20,10 +20,11 @@
 //!   RODAS4 step's factorisation), against the full monodromy and the full
 //!   shooting with the same integrator (rtol 1e-10).
 //!
-//! The default mode also runs the monodromy without kink stepping
-//! ([`Rodas4Variational::without_kink_stepping`]: the steps straddle the
-//! `v_rel = 0` kinks of the LuGre Jacobian, the code before it; bit-identical
-//! on the smooth arctangent law), the columns' error test with the old
+//! The default mode also runs the monodromy with kink stepping
+//! ([`Rodas4Variational::with_kink_stepping`]: the steps end on the `v_rel = 0`
+//! kinks of the LuGre Jacobian; bit-identical on the smooth arctangent law;
+//! `kink_*` fields, and for LuGre the deviations from a kink-stepping run
+//! 100× tighter), the columns' error test with the old
 //! entrywise weighting ([`ColumnWeighting::Entrywise`]) beside the default,
 //! and the default monodromy with the columns solved one at a time through
 //! the velocity-condensed step factors ([`ColumnSolve::OneAtATime`], the code
@@ -71,7 +72,8 @@ const USAGE: &str = "periodic_cost: monodromy vs plain period on a cyclic chain
                          columns solved MODE = interleaved | one-at-a-time |
                          block-factors (for callgrind: functions
                          profile_plain_period, profile_monodromy)
-  --kinks                LuGre: attribute the columns' retakes to the zero
+  --kinks [--kink-stepping]
+                         LuGre: attribute the columns' retakes to the zero
                          crossings of the relative velocities (window 1e-3)
   --krylov               matrix-free mode (arctangent, Dopri5): Newton-Krylov
                          shooting and Arnoldi multipliers against the full
@@ -201,15 +203,15 @@ fn run<L: FrictionLaw + Clone>(
         let (s, fr) = timed(|| monodromy(&chain, &mut rv, t0, &y0, t))?;
         full_r.push(s);
         steps_rm = Stepper::stats(&rv).accepted;
-        landings = rv.kink_landings();
         new = Some(fr.monodromy);
-        // the steps straddling the kinks of the Jacobian (the code before
-        // kink stepping; identical to the default on a smooth law)
-        let mut rk = Rodas4Variational::new(Rodas4::new(tol)).without_kink_stepping();
+        // the steps ended on the kinks of the Jacobian (identical to the
+        // default on a smooth law)
+        let mut rk = Rodas4Variational::new(Rodas4::new(tol)).with_kink_stepping();
         let (s, fk) = timed(|| monodromy(&chain, &mut rk, t0, &y0, t))?;
         full_k.push(s);
         steps_rk = Stepper::stats(&rk).accepted;
         retakes_k = rk.column_retakes();
+        landings = rk.kink_landings();
         straddling = Some(fk.monodromy);
         let mut re = Rodas4Variational::new(Rodas4::new(tol))
             .with_column_weighting(ColumnWeighting::Entrywise);
@@ -245,14 +247,26 @@ fn run<L: FrictionLaw + Clone>(
         Some(m) => m,
         None => {
             let tight = Rodas4::new(Tolerances::new(1e-9, 1e-11)?);
-            // the code before kink stepping, 10× tighter: independent of it
-            let tight = Rodas4Variational::new(tight)
-                .with_column_weighting(ColumnWeighting::Entrywise)
-                .without_kink_stepping();
+            let tight =
+                Rodas4Variational::new(tight).with_column_weighting(ColumnWeighting::Entrywise);
             monodromy(&chain, &mut { tight }, t0, &y0, t)?.monodromy
         }
     };
     let deviation = (&new - &reference).norm() / reference.norm();
+    // LuGre: the default (kink stepping) 100× tighter, against the reference
+    // and against the default
+    let kink_tight = if explicit {
+        None
+    } else {
+        let tight = Rodas4::new(Tolerances::new(1e-10, 1e-12)?);
+        let mut kt = Rodas4Variational::new(tight).with_kink_stepping();
+        let m = monodromy(&chain, &mut kt, t0, &y0, t)?.monodromy;
+        Some((
+            (&m - &reference).norm() / reference.norm(),
+            (&new - &m).norm() / m.norm(),
+            (&straddling.clone().unwrap_or_default() - &m).norm() / m.norm(),
+        ))
+    };
     let deviation_e = (&entrywise.unwrap_or_default() - &reference).norm() / reference.norm();
     let fe = min(&full_e);
     let deviation_s = (&state_steps.unwrap_or_default() - &reference).norm() / reference.norm();
@@ -282,10 +296,10 @@ fn run<L: FrictionLaw + Clone>(
          \"block_factors_steps\": {steps_rb}, \"block_factors_vs_interleaved\": {deviation_b:.1e}, \
          \"interleaved_speedup_over_one_at_a_time\": {:.2}, \
          \"interleaved_speedup_over_block_factors\": {:.2}, \"kink_landings\": {landings}, \
-         \"straddling_monodromy_s\": {fk:.6}, \"straddling_ratio\": {:.1}, \
-         \"straddling_steps\": {steps_rk}, \"straddling_retakes\": {retakes_k}, \
-         \"straddling_deviation\": {deviation_k:.1e}, \
-         \"straddling_bit_identical\": {straddling_identical}, \
+         \"kink_monodromy_s\": {fk:.6}, \"kink_ratio\": {:.1}, \
+         \"kink_steps\": {steps_rk}, \"kink_retakes\": {retakes_k}, \
+         \"kink_deviation\": {deviation_k:.1e}, \
+         \"kink_bit_identical\": {straddling_identical}, \
          \"kink_stepping_speedup\": {:.2}",
         if explicit { "arctangent" } else { "lugre" },
         chain.dim(),
@@ -297,8 +311,14 @@ fn run<L: FrictionLaw + Clone>(
         fo / fr,
         fbk / fr,
         fk / pr,
-        fk / fr,
+        fr / fk,
     );
+    if let Some((a, b, c)) = kink_tight {
+        line += &format!(
+            ", \"kink_tight_vs_reference\": {a:.1e}, \"deviation_from_kink_tight\": {b:.1e}, \
+             \"kink_deviation_from_kink_tight\": {c:.1e}"
+        );
+    }
     if explicit {
         let (pd, fd) = (min(&plain_d), min(&full_d));
         line += &format!(
@@ -381,6 +401,9 @@ fn run_kinks<L: FrictionLaw + Clone>(law: L, n: usize, window: f64) -> stickslip
         z0[dim + c * dim + c] = 1.0;
     }
     let mut rv = Rodas4Variational::new(Rodas4::new(tol));
+    if std::env::args().any(|a| a == "--kink-stepping") {
+        rv = rv.with_kink_stepping();
+    }
     rv.init(&var, t0, &z0, t0 + t)?;
     let vrel = |y: &[f64], i: usize| y[b * ((i + 1) % n) + 1] - y[b * i + 1];
     // (start time, retakes) of every step, and the crossing times
@@ -425,10 +448,12 @@ fn run_kinks<L: FrictionLaw + Clone>(law: L, n: usize, window: f64) -> stickslip
         "{{\"example\": \"periodic_cost\", \"mode\": \"kinks\", \"blades\": {n}, \
          \"accepted_steps\": {}, \"column_retakes\": {retakes}, \"crossings\": {}, \
          \"window\": {window:e}, \"retakes_before_crossing\": {near}, \
-         \"steps_before_crossing\": {steps_near}, \"period_share_before_crossing\": {:.4}}}",
+         \"steps_before_crossing\": {steps_near}, \"period_share_before_crossing\": {:.4}, \
+         \"kink_landings\": {}}}",
         steps.len(),
         crossings.len(),
-        covered / t
+        covered / t,
+        rv.kink_landings()
     ))
 }
 
@@ -701,6 +726,7 @@ fn main() -> ExitCode {
             },
             "--krylov" => krylov = true,
             "--kinks" => kinks = true,
+            "--kink-stepping" => {} // read by run_kinks
             "--profile" => match args.next().as_deref() {
                 Some("interleaved") => profile = Some(ColumnSolve::Interleaved),
                 Some("one-at-a-time") => profile = Some(ColumnSolve::OneAtATime),

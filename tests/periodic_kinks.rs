@@ -96,7 +96,13 @@ fn start_and_monodromy(delta: f64) -> ([f64; 2], Matrix2<f64>) {
     ([y[0], y[1]], m)
 }
 
+/// RODAS4 with kink stepping.
 fn rodas(rtol: f64) -> Result<Rodas4Variational> {
+    Ok(straddling(rtol)?.with_kink_stepping())
+}
+
+/// RODAS4 without kink stepping (the default).
+fn straddling(rtol: f64) -> Result<Rodas4Variational> {
     Ok(Rodas4Variational::new(Rodas4::new(Tolerances::new(
         rtol,
         rtol * 1e-2,
@@ -120,7 +126,7 @@ fn half_damped_oscillator_monodromy_is_the_closed_form_product() -> Result<()> {
     let mut r = rodas(1e-10)?;
     let m = monodromy(&sys, &mut r, 0.0, &y0, 2.0 * tau())?.monodromy;
     let e = block_error(&m, 0, &exact);
-    let mut old = rodas(1e-10)?.without_kink_stepping();
+    let mut old = straddling(1e-10)?;
     let mo = monodromy(&sys, &mut old, 0.0, &y0, 2.0 * tau())?.monodromy;
     let eo = block_error(&mo, 0, &exact);
     eprintln!(
@@ -198,7 +204,7 @@ fn crossing_at_the_stop_time_and_on_fixed_step_ends_terminate() -> Result<()> {
     // 2τ − δ = 60h fall on step ends (up to rounding)
     let h = 2.0 * tau() / 64.0;
     let (y0, exact) = start_and_monodromy(4.0 * h);
-    let mut f = Rodas4Variational::new(Rodas4::fixed_step(h)?);
+    let mut f = Rodas4Variational::new(Rodas4::fixed_step(h)?).with_kink_stepping();
     let m = monodromy(&sys, &mut f, 0.0, &y0, 2.0 * tau())?.monodromy;
     let e = block_error(&m, 0, &exact);
     let steps = Stepper::stats(&f).accepted;
@@ -281,7 +287,7 @@ fn lugre_chain_monodromy_matches_central_differences_and_the_straddling_code() -
     let n = chain.dim();
     let mut r = rodas(1e-10)?;
     let m = monodromy(&chain, &mut r, t0, &y0, t)?.monodromy;
-    let mut old = rodas(1e-10)?.without_kink_stepping();
+    let mut old = straddling(1e-10)?;
     let mo = monodromy(&chain, &mut old, t0, &y0, t)?.monodromy;
     // central differences of the flow map, column by column
     let mut fd = DMatrix::zeros(n, n);
@@ -381,7 +387,7 @@ fn arctangent_chain_is_bit_identical_with_and_without_kink_stepping() -> Result<
     let y0 = warm(&chain, 0.3, 10.0 * t)?;
     let mut a = rodas(1e-8)?;
     let ma = monodromy(&chain, &mut a, 0.3, &y0, t)?;
-    let mut b = rodas(1e-8)?.without_kink_stepping();
+    let mut b = straddling(1e-8)?;
     let mb = monodromy(&chain, &mut b, 0.3, &y0, t)?;
     assert_eq!(ma.monodromy, mb.monodromy);
     assert_eq!(ma.y_end, mb.y_end);

@@ -107,7 +107,7 @@ fn onto_sides<S: OdeJacobian + ?Sized>(
         // the point is strictly on the side, in at most 64 doublings
         let mut mu = mu;
         for _ in 0..64 {
-            if !(mu <= MAX_SIDE_SHIFT) {
+            if mu.is_nan() || mu > MAX_SIDE_SHIFT {
                 break;
             }
             for ((m, a), b) in mix.iter_mut().zip(y.iter()).zip(y0) {
@@ -390,7 +390,28 @@ struct Work {
 /// `h · clamp(0.9 err^(−1/4), 0.2, 6)` as for the state. Where the Jacobian jumps (the
 /// `|v|` of LuGre at zero relative velocity), the state's test alone lets the
 /// columns' error grow. Fixed steps have no test: then the columns are the
-/// derivative of the discrete map, as with [`Self::without_column_error_test`]. **Cost per step:** up to 13 extra
+/// derivative of the discrete map, as with [`Self::without_column_error_test`].
+///
+/// **Kink stepping.** A system whose Jacobian jumps on surfaces where `F`
+/// stays continuous names them by indicator functions
+/// ([`OdeJacobian::jacobian_kinks`]; the chains with a LuGre law: every
+/// `v_rel,j`). After each accepted state step the indicators' signs at the
+/// step's ends are compared (`O(N)`); where one changed, its zero is located
+/// on the step's dense output (Illinois regula falsi, bounded) and the step
+/// is retaken to end on the earliest crossing
+/// ([`Self::kink_landings`] counts them), so that no step's stage Jacobians
+/// straddle the jump: they are the one-sided limits of the step's side (a
+/// stage argument a rounding error beyond the surface is moved back along
+/// the segment to the step's start). The saltation matrix of such a
+/// crossing is the identity, since the vector field has no jump,
+/// `f⁺ − f⁻ = 0` (Leine & Nijmeijer, *Dynamics and Bifurcations of
+/// Non-Smooth Mechanical Systems*, 2004, ch. 7): the columns go on
+/// unchanged. A zero that is touched without a sign change, or two zeros of
+/// one indicator within one step, are not seen (the columns' error test
+/// still guards those steps). Systems without indicators (the default, e.g.
+/// the arctangent law) are stepped exactly as without this, bit for bit.
+/// Off by default ([`Self::with_kink_stepping`]): at equal tolerances it is
+/// less accurate than the straddling steps on the LuGre chains. **Cost per step:** up to 13 extra
 /// Jacobian evaluations (the six stages, `∂J/∂t` and the six differences
 /// along `k_s`; `O(N)` each on a chain) and, per column, 11 structured
 /// products (stage 1 multiplies `φ₀` by `J(t₀, y₀) + B_1` at once) and 6
@@ -526,7 +547,7 @@ impl Rodas4Variational {
             column_test: true,
             weighting: ColumnWeighting::default(),
             solve: ColumnSolve::default(),
-            kink_stepping: true,
+            kink_stepping: false,
             kinks: Vec::new(),
             ybuf: Vec::new(),
             landings: 0,
@@ -591,22 +612,23 @@ impl Rodas4Variational {
     pub fn column_retakes(&self) -> usize {
         self.retakes
     }
-    /// Lets the steps straddle the kinks of the Jacobian
-    /// ([`OdeJacobian::jacobian_kinks`]) as before kink stepping existed
-    /// (for comparisons: the columns' error test then rejects the steps
-    /// across a kink, at a cost; `docs/performance.md`).
+    /// Ends the steps on the zero crossings of the system's kink indicators
+    /// ([`OdeJacobian::jacobian_kinks`]; off by default). On the LuGre chain
+    /// it takes fewer steps and retakes than the straddling default, but at
+    /// the same tolerances it is less accurate (`docs/performance.md`,
+    /// monodromy section); a no-op for systems without indicators.
     ///
     /// ```
     /// use stickslip::integrate::{Rodas4, Tolerances};
     /// use stickslip::periodic::Rodas4Variational;
     /// let r = Rodas4Variational::new(Rodas4::new(Tolerances::new(1e-8, 1e-10)?));
-    /// assert!(r.has_kink_stepping());
-    /// assert!(!r.without_kink_stepping().has_kink_stepping());
+    /// assert!(!r.has_kink_stepping());
+    /// assert!(r.with_kink_stepping().has_kink_stepping());
     /// # Ok::<(), stickslip::Error>(())
     /// ```
-    pub fn without_kink_stepping(self) -> Self {
+    pub fn with_kink_stepping(self) -> Self {
         Self {
-            kink_stepping: false,
+            kink_stepping: true,
             ..self
         }
     }
@@ -1026,7 +1048,8 @@ impl Rodas4Variational {
     /// After an accepted state step: where a kink indicator changed sign
     /// over it, the step is retaken to end on the earliest zero crossing
     /// (located on the step's dense output), a little later if the retaken
-    /// state is not yet past it. Returns whether the step was shortened.
+    /// state is not yet past it. Returns whether the step now ends on a
+    /// crossing (shortened onto it, or ending on it already).
     fn land_on_kink<S: OdeJacobian + ?Sized>(&mut self, sys: &S) -> Result<bool> {
         let (tp, tn) = (self.rodas.t_prev(), self.rodas.t());
         let slack = 64.0 * f64::EPSILON * tn.abs().max(1.0);
@@ -1034,7 +1057,7 @@ impl Rodas4Variational {
         for k in 0..self.kinks.len() {
             let g0 = self.kinks[k];
             let g1 = sys.jacobian_kink(k, tn, self.rodas.state());
-            if !(g0 * g1 < 0.0) {
+            if (g0 * g1).is_nan() || g0 * g1 >= 0.0 {
                 // no sign change at the ends (a touch without crossing, a
                 // zero at an end, or a non-finite value left to the state)
                 continue;
@@ -1043,7 +1066,7 @@ impl Rodas4Variational {
             if let Some((tc, _, _)) = first {
                 self.rodas.interpolate(tc, &mut self.ybuf)?;
                 let gc = sys.jacobian_kink(k, tc, &self.ybuf);
-                if !(g0 * gc < 0.0) {
+                if (g0 * gc).is_nan() || g0 * gc >= 0.0 {
                     continue; // crosses at or after the earliest crossing so far
                 }
                 (b, gb) = (tc, gc);
@@ -1064,8 +1087,11 @@ impl Rodas4Variational {
         let Some((tc, k, slope)) = first else {
             return Ok(false);
         };
-        if tn - tc <= slack || tc <= tp {
-            return Ok(false); // on the step's end already
+        if tc <= tp {
+            return Ok(false);
+        }
+        if tn - tc <= slack {
+            return Ok(true); // on the step's end already
         }
         let g0 = self.kinks[k];
         let mut t_land = tc;
@@ -1077,7 +1103,7 @@ impl Rodas4Variational {
             }
             // the retaken state is short of the kink by |g|: land later
             let next = t_land + 2.0 * g.abs() / slope.abs() + slack;
-            if !(next < tn - slack) {
+            if next.is_nan() || next >= tn - slack {
                 break;
             }
             t_land = next;
