@@ -20,7 +20,11 @@
 //!   RODAS4 step's factorisation), against the full monodromy and the full
 //!   shooting with the same integrator (rtol 1e-10).
 //!
-//! The default mode also runs the columns' error test with the old
+//! The default mode also runs the monodromy with kink stepping
+//! ([`Rodas4Variational::with_kink_stepping`]: the steps end on the `v_rel = 0`
+//! kinks of the LuGre Jacobian; bit-identical on the smooth arctangent law;
+//! `kink_*` fields, and for LuGre the deviations from a kink-stepping run
+//! 100× tighter), the columns' error test with the old
 //! entrywise weighting ([`ColumnWeighting::Entrywise`]) beside the default,
 //! and the default monodromy with the columns solved one at a time through
 //! the velocity-condensed step factors ([`ColumnSolve::OneAtATime`], the code
@@ -69,7 +73,8 @@ const USAGE: &str = "periodic_cost: monodromy vs plain period on a cyclic chain
                          columns solved MODE = interleaved | one-at-a-time |
                          block-factors (for callgrind: functions
                          profile_plain_period, profile_monodromy)
-  --kinks                LuGre: attribute the columns' retakes to the zero
+  --kinks [--kink-stepping]
+                         LuGre: attribute the columns' retakes to the zero
                          crossings of the relative velocities (window 1e-3)
   --krylov               matrix-free mode (arctangent, Dopri5): Newton-Krylov
                          shooting and Arnoldi multipliers against the full
@@ -167,6 +172,8 @@ fn run<L: FrictionLaw + Clone>(
     let (mut full_b, mut block_factors, mut steps_rb) = (vec![], None, 0);
     let (mut full_e, mut entrywise, mut steps_re, mut retakes_e, mut retakes_n) =
         (vec![], None, 0, 0, 0);
+    let (mut full_k, mut straddling, mut steps_rk, mut retakes_k, mut landings) =
+        (vec![], None, 0, 0, 0);
     for _ in 0..repeat.max(1) {
         if explicit {
             let (s, tr) = timed(|| {
@@ -204,6 +211,15 @@ fn run<L: FrictionLaw + Clone>(
         full_r.push(s);
         steps_rm = Stepper::stats(&rv).accepted;
         new = Some(fr.monodromy);
+        // the steps ended on the kinks of the Jacobian (identical to the
+        // default on a smooth law)
+        let mut rk = Rodas4Variational::new(Rodas4::new(tol)).with_kink_stepping();
+        let (s, fk) = timed(|| monodromy(&chain, &mut rk, t0, &y0, t))?;
+        full_k.push(s);
+        steps_rk = Stepper::stats(&rk).accepted;
+        retakes_k = rk.column_retakes();
+        landings = rk.kink_landings();
+        straddling = Some(fk.monodromy);
         let mut re = Rodas4Variational::new(Rodas4::new(tol))
             .with_column_weighting(ColumnWeighting::Entrywise);
         let (s, fe) = timed(|| monodromy(&chain, &mut re, t0, &y0, t))?;
@@ -244,9 +260,27 @@ fn run<L: FrictionLaw + Clone>(
         }
     };
     let deviation = (&new - &reference).norm() / reference.norm();
+    // LuGre: the default (kink stepping) 100× tighter, against the reference
+    // and against the default
+    let kink_tight = if explicit {
+        None
+    } else {
+        let tight = Rodas4::new(Tolerances::new(1e-10, 1e-12)?);
+        let mut kt = Rodas4Variational::new(tight).with_kink_stepping();
+        let m = monodromy(&chain, &mut kt, t0, &y0, t)?.monodromy;
+        Some((
+            (&m - &reference).norm() / reference.norm(),
+            (&new - &m).norm() / m.norm(),
+            (&straddling.clone().unwrap_or_default() - &m).norm() / m.norm(),
+        ))
+    };
     let deviation_e = (&entrywise.unwrap_or_default() - &reference).norm() / reference.norm();
     let fe = min(&full_e);
     let deviation_s = (&state_steps.unwrap_or_default() - &reference).norm() / reference.norm();
+    let straddling = straddling.unwrap_or_default();
+    let deviation_k = (&straddling - &reference).norm() / reference.norm();
+    let straddling_identical = straddling == new;
+    let fk = min(&full_k);
     let fs = min(&full_s);
     // bits: the interleaved condensed solve against one at a time
     let one_at_a_time = one_at_a_time.unwrap_or_default();
@@ -268,7 +302,12 @@ fn run<L: FrictionLaw + Clone>(
          \"block_factors_monodromy_s\": {fbk:.6}, \"block_factors_ratio\": {:.1}, \
          \"block_factors_steps\": {steps_rb}, \"block_factors_vs_interleaved\": {deviation_b:.1e}, \
          \"interleaved_speedup_over_one_at_a_time\": {:.2}, \
-         \"interleaved_speedup_over_block_factors\": {:.2}",
+         \"interleaved_speedup_over_block_factors\": {:.2}, \"kink_landings\": {landings}, \
+         \"kink_monodromy_s\": {fk:.6}, \"kink_ratio\": {:.1}, \
+         \"kink_steps\": {steps_rk}, \"kink_retakes\": {retakes_k}, \
+         \"kink_deviation\": {deviation_k:.1e}, \
+         \"kink_bit_identical\": {straddling_identical}, \
+         \"kink_stepping_speedup\": {:.2}",
         if explicit { "arctangent" } else { "lugre" },
         chain.dim(),
         fr / pr,
@@ -278,7 +317,15 @@ fn run<L: FrictionLaw + Clone>(
         fbk / pr,
         fo / fr,
         fbk / fr,
+        fk / pr,
+        fr / fk,
     );
+    if let Some((a, b, c)) = kink_tight {
+        line += &format!(
+            ", \"kink_tight_vs_reference\": {a:.1e}, \"deviation_from_kink_tight\": {b:.1e}, \
+             \"kink_deviation_from_kink_tight\": {c:.1e}"
+        );
+    }
     if explicit {
         let (pd, fd) = (min(&plain_d), min(&full_d));
         line += &format!(
@@ -361,6 +408,9 @@ fn run_kinks<L: FrictionLaw + Clone>(law: L, n: usize, window: f64) -> stickslip
         z0[dim + c * dim + c] = 1.0;
     }
     let mut rv = Rodas4Variational::new(Rodas4::new(tol));
+    if std::env::args().any(|a| a == "--kink-stepping") {
+        rv = rv.with_kink_stepping();
+    }
     rv.init(&var, t0, &z0, t0 + t)?;
     let vrel = |y: &[f64], i: usize| y[b * ((i + 1) % n) + 1] - y[b * i + 1];
     // (start time, retakes) of every step, and the crossing times
@@ -405,10 +455,12 @@ fn run_kinks<L: FrictionLaw + Clone>(law: L, n: usize, window: f64) -> stickslip
         "{{\"example\": \"periodic_cost\", \"mode\": \"kinks\", \"blades\": {n}, \
          \"accepted_steps\": {}, \"column_retakes\": {retakes}, \"crossings\": {}, \
          \"window\": {window:e}, \"retakes_before_crossing\": {near}, \
-         \"steps_before_crossing\": {steps_near}, \"period_share_before_crossing\": {:.4}}}",
+         \"steps_before_crossing\": {steps_near}, \"period_share_before_crossing\": {:.4}, \
+         \"kink_landings\": {}}}",
         steps.len(),
         crossings.len(),
-        covered / t
+        covered / t,
+        rv.kink_landings()
     ))
 }
 
@@ -745,6 +797,7 @@ fn main() -> ExitCode {
                     return ExitCode::FAILURE;
                 }
             },
+            "--kink-stepping" => {} // read by run_kinks
             "--profile" => match args.next().as_deref() {
                 Some("interleaved") => profile = Some(ColumnSolve::Interleaved),
                 Some("one-at-a-time") => profile = Some(ColumnSolve::OneAtATime),
