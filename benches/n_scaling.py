@@ -10,6 +10,8 @@ one at the larger N.
     python3 benches/n_scaling.py [T] [ROUNDS]
 
 Binary: target/release/examples/b30 (B30 env var overrides).
+CONTROLLERS="predictive pi" adds Rodas4 (chain form) with those step-size
+controllers (`b30 --controller`).
 """
 import json, os, statistics, subprocess, sys
 
@@ -18,11 +20,12 @@ B30 = os.environ.get("B30", os.path.join(HERE, "..", "target/release/examples/b3
 T = float(sys.argv[1]) if len(sys.argv) > 1 else 20.0
 ROUNDS = int(sys.argv[2]) if len(sys.argv) > 2 else 3
 NS = (30, 300, 3000)
-confs = [(i, j) for i in ("rodas4", "rodas5p") for j in ("chain", "blocks")]
+confs = [(i, j, "standard") for i in ("rodas4", "rodas5p") for j in ("chain", "blocks")]
+confs += [("rodas4", "chain", c) for c in os.environ.get("CONTROLLERS", "").split()]
 
-def run(integ, jac, n):
+def run(integ, jac, ctrl, n):
     cmd = [B30, "--integrator", integ, "--jacobian", jac, "--n", str(n),
-           "--t-end", f"{T:g}", "--no-state"]
+           "--t-end", f"{T:g}", "--no-state", "--controller", ctrl]
     p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL)
     out = p.stdout.read()
     _, status, ru = os.wait4(p.pid, 0)
@@ -39,8 +42,8 @@ for n in NS:
             last[(c, n)] = j
     print(f"N = {n} done, load {open('/proc/loadavg').read().split()[:3]}", file=sys.stderr)
 
-print("| integrator | Jacobian | N | CPU s | attempts (accepted + rejected) | µs per attempt per blade | s per unit time per blade | relative to N = 30 |")
-print("|---|---|---|---|---|---|---|---|")
+print("| integrator | Jacobian | controller | N | CPU s | attempts (accepted + rejected) | µs per attempt per blade | s per unit time per blade | relative to N = 30 |")
+print("|---|---|---|---|---|---|---|---|---|")
 for c in confs:
     base = None
     for n in NS:
@@ -49,7 +52,7 @@ for c in confs:
         att = j["accepted"] + j["rejected"]
         per = t / T / n
         base = base or per
-        print(f"| {c[0]} | {c[1]} | {n} | {t:.3f} | {att} ({j['accepted']} + {j['rejected']}) | "
+        print(f"| {c[0]} | {c[1]} | {c[2]} | {n} | {t:.3f} | {att} ({j['accepted']} + {j['rejected']}) | "
               f"{1e6 * t / att / n:.3f} | {per:.3e} | {per / base:.2f} |")
-        print(json.dumps(dict(integrator=c[0], jacobian=c[1], n=n, cpu=cpu[(c, n)],
+        print(json.dumps(dict(integrator=c[0], jacobian=c[1], controller=c[2], n=n, cpu=cpu[(c, n)],
                               accepted=j["accepted"], rejected=j["rejected"])), file=sys.stderr)

@@ -44,7 +44,7 @@
 use std::process::ExitCode;
 use std::time::Instant;
 
-use stickslip::integrate::{JacobianReuse, LinearSolver, Rodas5p, Ros34pw2, Stats};
+use stickslip::integrate::{JacobianReuse, LinearSolver, Rodas5p, Ros34pw2, Stats, StepController};
 use stickslip::prelude::*;
 use stickslip::system::{BlockTridiagonal, Chain, ChainParams, CyclicChain, JacobianStructure};
 
@@ -67,6 +67,8 @@ struct Args {
     blocks_only: bool,
     /// `--reversals`: count the velocity reversals per step.
     reversals: bool,
+    /// `--controller`: step-size controller of rodas4, rodas4-dense and rodas5p.
+    controller: StepController,
 }
 
 const USAGE: &str = "b30: the B30 benchmark (cyclic LuGre chain) as one JSON line
@@ -76,6 +78,7 @@ usage: b30 [--integrator rodas4|rodas4-dense|rodas5p|ros34pw2|dopri5] [--rtol R]
            [--jac-age A] [--h-ratio Q]   (ros34pw2: Jacobian reuse policy)
            [--jacobian chain|blocks]     (blocks: the block store path, for comparisons)
            [--reversals]                 (velocity reversals per step; rodas4|rodas5p)
+           [--controller standard|predictive|pi]   (step-size controller; rodas4|rodas5p)
        b30 --sweep K [--t-end T]      (feature `parallel`: K runs, 1 thread vs all)
 
 defaults: rodas4, rtol 1e-6, atol 1e-9, N 30, T 200, omega 1, K 1";
@@ -95,6 +98,7 @@ fn parse() -> Result<Option<Args>, String> {
         reuse: JacobianReuse::default(),
         blocks_only: false,
         reversals: false,
+        controller: StepController::default(),
     };
     let mut it = std::env::args().skip(1);
     while let Some(flag) = it.next() {
@@ -120,6 +124,18 @@ fn parse() -> Result<Option<Args>, String> {
             "--sweep" => a.sweep = num("--sweep", value("--sweep")?)?,
             "--jac-age" => a.reuse.max_age = num("--jac-age", value("--jac-age")?)?,
             "--h-ratio" => a.reuse.h_ratio = num("--h-ratio", value("--h-ratio")?)?,
+            "--controller" => {
+                a.controller = match value("--controller")?.as_str() {
+                    "standard" => StepController::Standard,
+                    "predictive" => StepController::Predictive,
+                    "pi" => StepController::Pi,
+                    other => {
+                        return Err(format!(
+                            "--controller: 'standard', 'predictive' or 'pi', not '{other}'"
+                        ))
+                    }
+                }
+            }
             "--jacobian" => {
                 a.blocks_only = match value("--jacobian")?.as_str() {
                     "chain" => false,
@@ -140,12 +156,20 @@ fn run_once<S: OdeJacobian>(sys: &S, a: &Args) -> stickslip::Result<(Vec<f64>, S
     let opts = SolveOptions::new(Output::Final);
     let start = Instant::now();
     let traj = match a.integrator.as_str() {
-        "rodas4" => solve(sys, &mut Rodas4::new(tol), &y0, (0.0, a.t_end), &opts)?,
-        "rodas4-dense" => {
-            let mut r = Rodas4::new(tol).with_linear_solver(LinearSolver::Dense);
+        "rodas4" => {
+            let mut r = Rodas4::new(tol).with_step_controller(a.controller);
             solve(sys, &mut r, &y0, (0.0, a.t_end), &opts)?
         }
-        "rodas5p" => solve(sys, &mut Rodas5p::new(tol), &y0, (0.0, a.t_end), &opts)?,
+        "rodas4-dense" => {
+            let mut r = Rodas4::new(tol)
+                .with_linear_solver(LinearSolver::Dense)
+                .with_step_controller(a.controller);
+            solve(sys, &mut r, &y0, (0.0, a.t_end), &opts)?
+        }
+        "rodas5p" => {
+            let mut r = Rodas5p::new(tol).with_step_controller(a.controller);
+            solve(sys, &mut r, &y0, (0.0, a.t_end), &opts)?
+        }
         "ros34pw2" => {
             let mut w = Ros34pw2::new(tol).with_reuse(a.reuse)?;
             solve(sys, &mut w, &y0, (0.0, a.t_end), &opts)?
@@ -275,8 +299,14 @@ fn reversals<S: OdeJacobian + FrictionSystem>(sys: &S, a: &Args) -> stickslip::R
     let tol = Tolerances::new(a.rtol, a.atol)?;
     let y0 = sys.rest_state();
     match a.integrator.as_str() {
-        "rodas4" => count_reversals(sys, &mut Rodas4::new(tol), &y0, a),
-        "rodas5p" => count_reversals(sys, &mut Rodas5p::new(tol), &y0, a),
+        "rodas4" => {
+            let mut r = Rodas4::new(tol).with_step_controller(a.controller);
+            count_reversals(sys, &mut r, &y0, a)
+        }
+        "rodas5p" => {
+            let mut r = Rodas5p::new(tol).with_step_controller(a.controller);
+            count_reversals(sys, &mut r, &y0, a)
+        }
         _ => Err(stickslip::Error::Unsupported {
             what: "integrator of --reversals",
             reason: "use rodas4 or rodas5p",

@@ -13,8 +13,10 @@ benches/peers/target/release/b30-diffsol, benches/peers/.deps/b30_cvode (as
 built by benches/peers/run.sh); a missing peer is left out. Environment:
 B30, DIFFSOL, CVODE override those paths; B30_BASE=path adds Rodas4 rungs of
 a second (baseline) build of examples/b30, for a lever's before/after ratio
-in the same run. The diffsol peer runs BDF (the fair peer) and its two other
-stiff methods, TR-BDF2 and ESDIRK34, all at rtol 1e-6.
+in the same run; CONTROLLERS="predictive pi" adds Rodas4 rungs with those
+step-size controllers (`b30 --controller`, same build; their ratio column is
+against the default rungs). The diffsol peer runs BDF (the fair peer) and its
+two other stiff methods, TR-BDF2 and ESDIRK34, all at rtol 1e-6.
 """
 import json, os, statistics, subprocess, sys
 
@@ -36,6 +38,9 @@ confs = []
 for integ, rtols in (("rodas4", (3e-4, 2e-4, 1e-4, 1e-6)), ("rodas5p", (5e-4, 3e-4, 2e-4, 1e-4, 1e-6))):
     for r in rtols:
         confs.append((f"stickslip {integ}", r, [B30, "--integrator", integ] + tol(r)))
+for c in os.environ.get("CONTROLLERS", "").split():
+    for r in (3e-4, 2e-4, 1e-4):
+        confs.append((f"controller {c}, rodas4", r, [B30, "--integrator", "rodas4", "--controller", c] + tol(r)))
 if BASE:
     for r in (2e-4, 1e-4, 1e-6):
         confs.append(("baseline rodas4", r, [BASE, "--integrator", "rodas4"] + tol(r)))

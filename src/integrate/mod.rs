@@ -55,7 +55,9 @@ pub use driver::{
 };
 pub use rk4::Rk4;
 pub use rodas5p::{Rodas5p, Rodas5pTableau};
-pub use rosenbrock::{LinearSolver, Rodas4, Rodas4Tableau, Rosenbrock, RosenbrockMethod, Tableau};
+pub use rosenbrock::{
+    LinearSolver, Rodas4, Rodas4Tableau, Rosenbrock, RosenbrockMethod, StepController, Tableau,
+};
 pub use rosenbrock_w::{JacobianReuse, Ros34pw2, Ros34pw2Tableau};
 
 use crate::error::{positive, Error, Result};

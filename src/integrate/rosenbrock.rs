@@ -293,6 +293,13 @@ pub struct Rosenbrock<M: RosenbrockMethod> {
     solver: LinearSolver,
     /// Size of the last accepted step (the `h` its stages and factors used).
     h_step: f64,
+    /// Step-size controller.
+    controller: StepController,
+    /// Size and error norm (floored at 1e-2) of the previous accepted step,
+    /// for the predictive and PI controllers (NaN: no history, e.g. after
+    /// `init`, `retake` or `jump`).
+    h_acc: f64,
+    err_acc: f64,
     method: PhantomData<M>,
 }
 
@@ -355,6 +362,9 @@ impl<M: RosenbrockMethod> Rosenbrock<M> {
             t_reach: 0.0,
             solver: LinearSolver::Auto,
             h_step: 0.0,
+            controller: StepController::default(),
+            h_acc: f64::NAN,
+            err_acc: f64::NAN,
             method: PhantomData,
         }
     }
@@ -424,6 +434,24 @@ impl<M: RosenbrockMethod> Rosenbrock<M> {
     /// The linear solver setting.
     pub fn linear_solver(&self) -> LinearSolver {
         self.solver
+    }
+
+    /// Chooses the step-size controller (default [`StepController::default`]).
+    ///
+    /// ```
+    /// use stickslip::integrate::{Rodas4, StepController, Tolerances};
+    /// let rodas = Rodas4::new(Tolerances::new(1e-6, 1e-9)?)
+    ///     .with_step_controller(StepController::Standard);
+    /// assert_eq!(rodas.step_controller(), StepController::Standard);
+    /// # Ok::<(), stickslip::Error>(())
+    /// ```
+    pub fn with_step_controller(self, controller: StepController) -> Self {
+        Self { controller, ..self }
+    }
+
+    /// The step-size controller setting.
+    pub fn step_controller(&self) -> StepController {
+        self.controller
     }
 
     /// Whether the current run solves its linear systems by block-tridiagonal
@@ -703,6 +731,52 @@ impl<M: RosenbrockMethod> Rosenbrock<M> {
         }
     }
 
+    /// The factor of the next step after an accepted step of size `h` with
+    /// error norm `err ≤ 1`, from the standard factor `fac` (both clamped to
+    /// `[0.2, 6]`); records `h` and `err` as the history of the next one.
+    ///
+    /// * [`StepController::Predictive`]: Gustafsson's predictive controller
+    ///   as in `radau5.f` (`PRED`), Hairer & Wanner II sec. IV.8:
+    ///   `fac_G = 0.9 (h_n / h_{n−1}) (err_{n−1} / err_n²)^{1/(q̂+1)}`, and the
+    ///   smaller of `fac_G` and `fac` is taken (`err_{n−1}` floored at 1e-2).
+    /// * [`StepController::Pi`]: the PI controller of Gustafsson, Lundh &
+    ///   Söderlind (BIT 28, 1988), `fac = 0.9 err_n^{−0.7/k} err_{n−1}^{0.4/k}`,
+    ///   `k = q̂ + 1`.
+    fn accepted_factor(&mut self, fac: f64, h: f64, err: f64) -> f64 {
+        // −1/(q̂+1)
+        let e = M::TABLEAU.error_exponent;
+        let have = self.h_acc.is_finite() && self.err_acc.is_finite();
+        let out = match self.controller {
+            StepController::Standard => fac,
+            StepController::Predictive if have => {
+                let g = 0.9 * (h / self.h_acc) * (err * err / self.err_acc).powf(e);
+                if g.is_finite() {
+                    fac.min(g.clamp(0.2, 6.0))
+                } else {
+                    fac
+                }
+            }
+            StepController::Pi if have && err > 0.0 => {
+                let g = 0.9 * err.powf(0.7 * e) * self.err_acc.powf(-0.4 * e);
+                if g.is_finite() {
+                    g.clamp(0.2, 6.0)
+                } else {
+                    fac
+                }
+            }
+            StepController::Predictive | StepController::Pi => fac,
+        };
+        self.h_acc = h;
+        self.err_acc = err.max(1e-2);
+        out
+    }
+
+    /// Forgets the controller history (after `init`, `retake`, `jump`).
+    fn reset_controller(&mut self) {
+        self.h_acc = f64::NAN;
+        self.err_acc = f64::NAN;
+    }
+
     /// Accepts the attempted step of size `h`: dense output, state, time
     /// (and `F` at the new point for the Hermite dense output).
     fn accept<S: OdeJacobian + ?Sized>(&mut self, sys: &S, h: f64, next_kink: Option<f64>) {
@@ -741,6 +815,36 @@ impl<M: RosenbrockMethod> Rosenbrock<M> {
         self.stats.accepted += 1;
         self.h_step = h;
     }
+}
+
+/// How the adaptive Rosenbrock methods choose the next step size.
+///
+/// All three reject a step with error norm `err > 1` and retry with
+/// `h · clamp(0.9 err^(−1/(q̂+1)), 0.2, 6)`, never grow the step right after a
+/// rejection, and clamp every factor to `[0.2, 6]`; they differ after an
+/// accepted step.
+///
+/// ```
+/// use stickslip::integrate::{Rodas4, StepController, Tolerances};
+/// let rodas = Rodas4::new(Tolerances::new(1e-6, 1e-9)?)
+///     .with_step_controller(StepController::Predictive);
+/// assert_eq!(rodas.step_controller(), StepController::Predictive);
+/// # Ok::<(), stickslip::Error>(())
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[non_exhaustive]
+pub enum StepController {
+    /// The elementary controller `h · clamp(0.9 err^(−1/(q̂+1)), 0.2, 6)`
+    /// (`rodas.f`).
+    #[default]
+    Standard,
+    /// Gustafsson's predictive controller (Hairer & Wanner II sec. IV.8,
+    /// `radau5.f` option `PRED`): the smaller of the standard factor and
+    /// `0.9 (h_n / h_{n−1}) (err_{n−1} / err_n²)^{1/(q̂+1)}`.
+    Predictive,
+    /// The PI controller of Gustafsson, Lundh & Söderlind (BIT 28, 1988):
+    /// `0.9 err_n^{−0.7/(q̂+1)} err_{n−1}^{0.4/(q̂+1)}`.
+    Pi,
 }
 
 /// How [`Rodas4`] solves its linear systems `(I/(hγ) − J) k = r`.
@@ -938,6 +1042,7 @@ impl<M: RosenbrockMethod, S: OdeJacobian + ?Sized> Integrator<S> for Rosenbrock<
         self.t_reach = t0;
         self.stats = Stats::default();
         self.kinks.reset();
+        self.reset_controller();
         sys.rhs(t0, &self.y, &mut self.f0);
         self.stats.rhs_evals += 1;
         self.f0_valid = true;
@@ -1048,6 +1153,7 @@ impl<M: RosenbrockMethod, S: OdeJacobian + ?Sized> Integrator<S> for Rosenbrock<
                 (0.9 * err.powf(M::TABLEAU.error_exponent)).clamp(0.2, 6.0)
             };
             if err <= 1.0 {
+                let fac = self.accepted_factor(fac, h, err);
                 self.accept(sys, h, next_kink);
                 // no increase right after a rejection (rodas.f)
                 let fac = if rejected { fac.min(1.0) } else { fac };
@@ -1103,6 +1209,7 @@ impl<M: RosenbrockMethod, S: OdeJacobian + ?Sized> Integrator<S> for Rosenbrock<
         self.accept(sys, h, None);
         self.t = t_end;
         self.kinks.reset();
+        self.reset_controller();
         Ok(())
     }
 
@@ -1115,6 +1222,7 @@ impl<M: RosenbrockMethod, S: OdeJacobian + ?Sized> Integrator<S> for Rosenbrock<
         self.jac_t = f64::NAN;
         self.jac_age = usize::MAX;
         self.lu_h = f64::NAN;
+        self.reset_controller();
         Ok(())
     }
 }
