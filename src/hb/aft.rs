@@ -295,42 +295,14 @@ impl Aft {
         let n = self.n_t;
         if let Some(set) = frozen {
             let first = set.iter().position(|&c| c != 0);
+            let start = first.unwrap_or(0);
+            // pass 1: the forces of the frozen set, from its first slip
+            // sample (the slider is reset there) or the virgin stick
             let (mut s, mut anchor) = (0.0, usize::MAX);
-            let mut violation = 0.0_f64;
             for k in 0..n {
-                let j = first.map_or(k, |j0| (j0 + k) % n);
-                let slip = f64::from(set[j]);
-                // the free march's decision on this sample from the frozen
-                // state (see below), and by how much the frozen decision
-                // breaks it with one hysteresis: a slip, new or going on, holds
-                // while `σ λ_pre,j ≥ min(N g(u̇_j), f_s)` (a new slip of the
-                // free march needs `f_s`)
-                let trial = eps * (self.u[j] - s);
-                let prev = f64::from(set[(j + n - 1) % n]);
-                let level = |d: f64| (d * kinetic(self.vel[j], d).0).min(f_s);
-                let free = if prev != 0.0 && prev * trial >= prev * kinetic(self.vel[j], prev).0 {
-                    prev
-                } else if trial.abs() > f_s {
-                    trial.signum()
-                } else {
-                    0.0
-                };
-                let broken = if slip != 0.0 {
-                    level(slip) - slip * trial
-                } else if prev != 0.0 {
-                    (trial.abs() - f_s).max(prev * trial - level(prev))
-                } else {
-                    trial.abs() - f_s
-                };
-                violation = violation.max(broken);
-                // ±1 or 0
-                self.set_next[j] = if broken > 1e-12 * f_s {
-                    free as i8
-                } else {
-                    set[j]
-                };
-                if slip != 0.0 {
-                    s = self.dlft_slip_sample(j, slip, eps, &kinetic)?;
+                let j = (start + k) % n;
+                if set[j] != 0 {
+                    s = self.frozen_slip_sample(j, set[j], eps, f_s, &kinetic)?;
                     anchor = j;
                 } else {
                     self.f[j] = eps * (self.u[j] - s);
@@ -339,6 +311,27 @@ impl Aft {
                 }
                 self.set[j] = set[j];
                 self.anchor[j] = anchor;
+            }
+            // pass 2: the free march's tests on the frozen decisions, with
+            // the periodic slider (the value after the last sample of pass 1)
+            // before the first slip sample; the next set is the frozen one
+            // with every decision that breaks them (beyond round-off) changed
+            // to the free march's from the frozen state
+            let mut violation = 0.0_f64;
+            for k in 0..n {
+                let j = (start + k) % n;
+                let prev = set[(j + n - 1) % n];
+                let trial = eps * (self.u[j] - s);
+                let broken = self.set_test(j, set[j], prev, trial, f_s, &kinetic);
+                violation = violation.max(broken);
+                self.set_next[j] = if broken > 1e-12 * f_s {
+                    self.free_decision(j, prev, trial, f_s, &kinetic)
+                } else {
+                    set[j]
+                };
+                if set[j] != 0 {
+                    s = self.u[j] - self.f[j] / eps;
+                }
             }
             self.set_violation = violation;
             self.dlft_kinetic_sensitivities(eps, omega);
@@ -380,6 +373,98 @@ impl Aft {
             iterations: MAX_SWEEPS,
             residual: (s / scale).abs(),
         })
+    }
+
+    /// The force of a slip decision `code` at sample `j` of a frozen set:
+    /// `±1` the kinetic force `λ_k(v_j)` in that direction, `±2` a breakaway
+    /// at the static limit `±f_s` (see [`Self::dlft_kinetic`]).
+    fn slip_force<K: Fn(f64, f64) -> (f64, f64)>(
+        &self,
+        j: usize,
+        code: i8,
+        f_s: f64,
+        kinetic: &K,
+    ) -> f64 {
+        let dir = f64::from(code.signum());
+        if code.abs() == 2 {
+            dir * f_s
+        } else {
+            kinetic(self.vel[j], dir).0
+        }
+    }
+
+    /// Sample `j` of a frozen march slipping with decision `code` (`±1`, `±2`):
+    /// its force and slope stored; returns the slider after it.
+    fn frozen_slip_sample<K: Fn(f64, f64) -> (f64, f64)>(
+        &mut self,
+        j: usize,
+        code: i8,
+        eps: f64,
+        f_s: f64,
+        kinetic: &K,
+    ) -> Result<f64> {
+        let dir = f64::from(code.signum());
+        if code.abs() == 2 {
+            self.f[j] = dir * f_s;
+            self.kin_b[j] = 0.0;
+            self.stick[j] = false;
+            Ok(self.u[j] - dir * f_s / eps)
+        } else {
+            self.dlft_slip_sample(j, dir, eps, kinetic)
+        }
+    }
+
+    /// By how much (force) the decision `code` at sample `j` breaks the free
+    /// march's tests, given the previous sample's decision `prev` and the
+    /// predicted force `trial` (`≤ 0`: it passes). A kinetic slip (`±1`),
+    /// new or going on, holds while `σ λ_pre,j ≥ min(N g(u̇_j), N f_s)` (the
+    /// slip hysteresis at onset); a breakaway (`±2`) needs `σ λ_pre,j ≥ N f_s`
+    /// (the free march's test for a new slip); a stick needs
+    /// `|λ_pre,j| ≤ N f_s` and, after a slip, that the slip does not go on.
+    fn set_test<K: Fn(f64, f64) -> (f64, f64)>(
+        &self,
+        j: usize,
+        code: i8,
+        prev: i8,
+        trial: f64,
+        f_s: f64,
+        kinetic: &K,
+    ) -> f64 {
+        let level = |d: f64| (d * kinetic(self.vel[j], d).0).min(f_s);
+        let slip = f64::from(code.signum());
+        let before = f64::from(prev.signum());
+        if code.abs() == 2 {
+            f_s - slip * trial
+        } else if code != 0 {
+            level(slip) - slip * trial
+        } else if prev != 0 {
+            (trial.abs() - f_s).max(before * trial - level(before))
+        } else {
+            trial.abs() - f_s
+        }
+    }
+
+    /// The free march's decision at sample `j` after the decision `prev`,
+    /// for the predicted force `trial`: slip goes on in the direction of
+    /// `prev` while `σ λ_pre,j ≥ σ λ_k(v_j)`, else a new slip above `N f_s`,
+    /// else stick.
+    fn free_decision<K: Fn(f64, f64) -> (f64, f64)>(
+        &self,
+        j: usize,
+        prev: i8,
+        trial: f64,
+        f_s: f64,
+        kinetic: &K,
+    ) -> i8 {
+        let before = f64::from(prev.signum());
+        if prev != 0 && before * trial >= before * kinetic(self.vel[j], before).0 {
+            prev.signum()
+        } else if trial.abs() > f_s {
+            // ±1
+            trial.signum() as i8
+        } else {
+            0
+        }
     }
 
     /// `a`, `b`, `g` of a finished [`Self::dlft_kinetic`] march.
@@ -885,5 +970,87 @@ fn mean_weight(c: Coefficient) -> f64 {
     match c {
         Coefficient::Mean => 1.0,
         _ => 2.0,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An AFT of `n` samples (harmonics 0..=1) with the DLFT work space and
+    /// the prediction `Ũ_j = 3 sin τ_j` (velocity `3 cos τ_j`, `Ω = 1`).
+    fn sine_aft(n: usize) -> Aft {
+        let layout = vec![Coefficient::Mean, Coefficient::Cos(1), Coefficient::Sin(1)];
+        let mut aft = Aft::new(layout, 1, n);
+        aft.enable_dlft_kinetic();
+        for j in 0..n {
+            let tau = TAU * j as f64 / n as f64;
+            aft.u[j] = 3.0 * tau.sin();
+            aft.ud[j] = 3.0 * tau.cos();
+        }
+        aft.keep_velocity();
+        aft
+    }
+
+    /// Kinetic force `0.6` in the slip direction, static limit 1, `ε = 1`.
+    fn kinetic(_v: f64, d: f64) -> (f64, f64) {
+        (0.6 * d, 0.0)
+    }
+
+    #[test]
+    fn the_free_marchs_own_set_passes_its_tests_with_the_periodic_slider() {
+        // the free march slips at sample 0 (a positive slip that started in
+        // the previous period); frozen on its own set, the march must give
+        // the same forces and no sample may break the free tests. (Tests that
+        // took the slider as 0 at the first slip sample instead of its
+        // periodic value would see λ_pre = Ũ_0 = 0 there, below the kinetic
+        // 0.6: a violation of 0.6.)
+        let n = 64;
+        let mut aft = sine_aft(n);
+        aft.dlft_kinetic(1.0, 1.0, 1.0, None, kinetic).unwrap();
+        let set = aft.set.clone();
+        let f = aft.f.clone();
+        assert_ne!(set[0], 0, "the case must slip at the first sample");
+        assert!(set.iter().any(|&c| c == 0) && set.iter().any(|&c| c < 0));
+        aft.dlft_kinetic(1.0, 1.0, 1.0, Some(&set), kinetic)
+            .unwrap();
+        for j in 0..n {
+            assert!((aft.f[j] - f[j]).abs() < 1e-14, "sample {j}");
+        }
+        assert!(aft.set_violation <= 1e-12, "{}", aft.set_violation);
+        assert_eq!(aft.set_next, set);
+    }
+
+    #[test]
+    fn a_breakaway_sample_slips_at_the_static_limit_and_needs_it() {
+        // the onset sample of the free march's positive slip run frozen as a
+        // breakaway (+2): its force is the static limit +1 and the slider
+        // moves to Ũ_j − 1/ε; it passes (λ_pre ≥ f_s there, the free march
+        // broke loose); the same code one sample earlier, where the
+        // free march stuck (λ_pre < f_s), breaks the tests by f_s − λ_pre
+        let n = 64;
+        let mut aft = sine_aft(n);
+        aft.dlft_kinetic(1.0, 1.0, 1.0, None, kinetic).unwrap();
+        let free = aft.set.clone();
+        let onset = (1..n).find(|&j| free[j] == 1 && free[j - 1] == 0).unwrap();
+        let mut set = free.clone();
+        set[onset] = 2;
+        aft.dlft_kinetic(1.0, 1.0, 1.0, Some(&set), kinetic)
+            .unwrap();
+        assert_eq!(aft.f[onset], 1.0);
+        assert!(aft.set_violation <= 1e-12, "{}", aft.set_violation);
+        // the next sample slips on at the kinetic force from that slider
+        assert!((aft.f[onset + 1] - 0.6).abs() < 1e-14);
+        let mut early = free.clone();
+        early[onset - 1] = 2;
+        aft.dlft_kinetic(1.0, 1.0, 1.0, Some(&early), kinetic)
+            .unwrap();
+        // the slider before the onset: the last negative slip sample's
+        let last_neg = (0..onset).rev().find(|&j| free[j] == -1).unwrap();
+        let s = aft.u[last_neg] + 0.6;
+        let trial = aft.u[onset - 1] - s;
+        assert!(trial < 1.0);
+        assert!((aft.set_violation - (1.0 - trial)).abs() < 1e-12);
+        assert_eq!(aft.set_next[onset - 1], 0);
     }
 }

@@ -156,6 +156,44 @@ fn is_coulomb<L: FrictionLaw + ?Sized>(law: &L) -> bool {
 /// [`HarmonicBalance::solve`] freezes in turn before it gives up.
 const MAX_SET_FREEZES: usize = 64;
 
+/// Outcome of [`HarmonicBalance::dlft_check_set`] at a root of a frozen
+/// active set.
+enum SetCheck {
+    /// The frozen set passes the free march's tests (or the free residual is
+    /// within the tolerance); `free` is the free residual norm. The set stays
+    /// frozen.
+    Consistent { free: f64 },
+    /// A new set is frozen (the broken decisions changed, or the breakaway
+    /// resolution of a cycle).
+    Next,
+    /// The sets cycle even with the breakaway resolution, or the budget of
+    /// [`MAX_SET_FREEZES`] sets is used up; `free` is the free residual norm.
+    Cycle { free: f64 },
+}
+
+/// The breakaway resolution of two active sets `a`, `b` that alternate: every
+/// sample on which they differ slips at the static limit (`±2`) in the
+/// direction of the set that slips there (`b`'s if both slip).
+fn breakaway_set(a: &[Vec<i8>], b: &[Vec<i8>]) -> Vec<Vec<i8>> {
+    a.iter()
+        .zip(b)
+        .map(|(sa, sb)| {
+            sa.iter()
+                .zip(sb)
+                .map(|(&x, &y)| {
+                    if x == y {
+                        y
+                    } else if y != 0 {
+                        2 * y.signum()
+                    } else {
+                        2 * x.signum()
+                    }
+                })
+                .collect()
+        })
+        .collect()
+}
+
 /// Which second parameter [`HarmonicBalance::dlft_element`] differentiates
 /// the DLFT force in (into `dlft_q`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -2391,7 +2429,6 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
         // frozen one and those already tried
         let kinetic = self.dlft_sets.iter().any(|s| !s.is_empty());
         let mut previous: Vec<Vec<i8>> = Vec::new();
-        let mut frozen: Vec<Vec<i8>> = Vec::new();
         let mut tried: Vec<Vec<Vec<i8>>> = Vec::new();
         self.dlft_frozen = false;
         let mut x = x0.to_vec();
@@ -2432,54 +2469,44 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
             if res <= settings.tolerance && self.dlft_frozen {
                 // converged on a frozen active set: consistent if the free
                 // march takes it, or if it passes the free march's tests with
-                // the slip hysteresis (`Aft::dlft_kinetic`)
-                // the frozen march at X: its violation and corrected set
-                if let Err(e) = self.residual(&x, omega, &mut r_trial) {
-                    return Err(fail(e, x, it, history));
-                }
-                let violation = self
-                    .dlft_violation
-                    .iter()
-                    .fold(f64::NEG_INFINITY, |m, v| m.max(*v));
-                self.dlft_frozen = false;
-                let mut free = std::mem::take(&mut r_trial);
-                let out = self.residual(&x, omega, &mut free);
-                let free_res = norm_inf(&free);
-                r_trial = free;
-                if let Err(e) = out {
-                    return Err(fail(e, x, it, history));
-                }
-                if free_res > settings.tolerance && violation > settings.tolerance {
-                    // not consistent: freeze the set with the broken decisions
-                    // changed to the free march's, unless the sets cycle
-                    tried.push(std::mem::take(&mut frozen));
-                    if tried.contains(&self.dlft_next) || tried.len() > MAX_SET_FREEZES {
+                // the slip hysteresis (`Aft::dlft_kinetic`); otherwise the
+                // next set is frozen
+                let check =
+                    self.dlft_check_set(&x, omega, settings.tolerance, &mut tried, &mut r_trial);
+                match check {
+                    Err(e) => return Err(fail(e, x, it, history)),
+                    Ok(SetCheck::Consistent { free }) => {
+                        if free <= settings.tolerance {
+                            // report the free residual
+                            if let Err(e) = self.residual_free(&x, omega, &mut r) {
+                                return Err(fail(e, x, it, history));
+                            }
+                            res = free;
+                            if let Some(last) = history.last_mut() {
+                                *last = res;
+                            }
+                        }
+                    }
+                    Ok(SetCheck::Cycle { free }) => {
                         let e = Error::NoConvergence {
                             what: "harmonic-balance Newton (the stick/slip set of a DLFT contact \
                                    with a Stribeck drop does not settle)",
                             iterations: it,
-                            residual: free_res,
+                            residual: free,
                         };
                         if let Some(last) = history.last_mut() {
-                            *last = free_res;
+                            *last = free;
                         }
                         return Err(fail(e, x, it, history));
                     }
-                    frozen.clone_from(&self.dlft_next);
-                    self.dlft_sets.clone_from(&self.dlft_next);
-                    self.dlft_frozen = true;
-                    if let Err(e) = self.residual(&x, omega, &mut r) {
-                        return Err(fail(e, x, it, history));
-                    }
-                    res = norm_inf(&r);
-                    if let Some(last) = history.last_mut() {
-                        *last = res;
-                    }
-                } else if free_res <= settings.tolerance {
-                    std::mem::swap(&mut r, &mut r_trial);
-                    res = free_res;
-                    if let Some(last) = history.last_mut() {
-                        *last = res;
+                    Ok(SetCheck::Next) => {
+                        if let Err(e) = self.residual(&x, omega, &mut r) {
+                            return Err(fail(e, x, it, history));
+                        }
+                        res = norm_inf(&r);
+                        if let Some(last) = history.last_mut() {
+                            *last = res;
+                        }
                     }
                 }
             }
@@ -2561,7 +2588,6 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
                     if let Err(e) = self.residual(&x, omega, &mut r) {
                         return Err(fail(e, x, it + 1, history));
                     }
-                    frozen.clone_from(&self.dlft_sets);
                     self.dlft_frozen = true;
                     lu = None;
                     continue;
@@ -2579,7 +2605,6 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
                 // the active set repeats between iterates: freeze it, Newton
                 // then solves the smooth fixed-set residual
                 if self.dlft_sets == previous {
-                    frozen.clone_from(&self.dlft_sets);
                     self.dlft_frozen = true;
                 } else {
                     previous.clone_from(&self.dlft_sets);
@@ -2596,6 +2621,63 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
             residual: norm_inf(&r),
         };
         Err(fail(e, x, settings.max_iterations, history))
+    }
+
+    /// The free residual (the march takes its own decisions) at `x`, with the
+    /// frozen state of the DLFT sets restored afterwards.
+    fn residual_free(&mut self, x: &[f64], omega: f64, r: &mut [f64]) -> Result<()> {
+        let frozen = self.dlft_frozen;
+        let sets = frozen.then(|| self.dlft_sets.clone());
+        self.dlft_frozen = false;
+        let out = self.residual(x, omega, r);
+        if let Some(sets) = sets {
+            self.dlft_sets = sets;
+        }
+        self.dlft_frozen = frozen;
+        out
+    }
+
+    /// At a root `x` of the frozen DLFT active sets: whether they are
+    /// consistent with the free march (its tests with the slip hysteresis
+    /// within `tol`, force units, or the free residual within `tol`); if not,
+    /// freezes the next set: the broken decisions changed to the free
+    /// march's (`Aft::dlft_kinetic`), or, when that set was tried before (two
+    /// sets trading samples), the breakaway resolution ([`breakaway_set`]:
+    /// the disputed samples slip at the static limit). `tried` collects the
+    /// frozen sets; `work` is scratch of the residual's length.
+    fn dlft_check_set(
+        &mut self,
+        x: &[f64],
+        omega: f64,
+        tol: f64,
+        tried: &mut Vec<Vec<Vec<i8>>>,
+        work: &mut [f64],
+    ) -> Result<SetCheck> {
+        let norm_inf = |v: &[f64]| v.iter().fold(0.0_f64, |m, a| m.max(a.abs()));
+        // the frozen march at x: its violation and next set
+        self.dlft_frozen = true;
+        self.residual(x, omega, work)?;
+        let violation = self
+            .dlft_violation
+            .iter()
+            .fold(f64::NEG_INFINITY, |m, v| m.max(*v));
+        self.residual_free(x, omega, work)?;
+        let free = norm_inf(work);
+        if free <= tol || violation <= tol {
+            return Ok(SetCheck::Consistent { free });
+        }
+        let current = self.dlft_sets.clone();
+        let mut next = self.dlft_next.clone();
+        if tried.contains(&next) {
+            next = breakaway_set(&current, &next);
+        }
+        tried.push(current);
+        if tried.contains(&next) || tried.len() > MAX_SET_FREEZES {
+            return Ok(SetCheck::Cycle { free });
+        }
+        self.dlft_sets = next;
+        self.dlft_frozen = true;
+        Ok(SetCheck::Next)
     }
 
     /// Traces the frequency response from `x0` at `omega0` with
