@@ -109,7 +109,43 @@ pub trait ContinuationProblem {
         let _ = (x, p);
         Ok(None)
     }
+
+    /// Piecewise-smooth problems (an active set decides which smooth piece
+    /// of `F` applies, and `F` jumps between pieces): fixes the piece of
+    /// `(x, p)`, the predictor, so that the corrector works on a smooth
+    /// residual. No-op by default.
+    fn freeze_piece(&mut self, x: &[f64], p: f64) -> Result<()> {
+        let _ = (x, p);
+        Ok(())
+    }
+
+    /// At a root `(x, p)` of the frozen piece: whether the piece is the one
+    /// the problem takes there (within `tol`), or else which piece is frozen
+    /// next (see [`PieceCheck`]). [`PieceCheck::Consistent`] by default.
+    fn check_piece(&mut self, x: &[f64], p: f64, tol: f64) -> Result<PieceCheck> {
+        let _ = (x, p, tol);
+        Ok(PieceCheck::Consistent)
+    }
+
+    /// Ends the freeze of [`Self::freeze_piece`]. No-op by default.
+    fn release_piece(&mut self) {}
 }
+
+/// Outcome of [`ContinuationProblem::check_piece`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PieceCheck {
+    /// The frozen piece holds at the root: the point is accepted.
+    Consistent,
+    /// Another piece is now frozen: the corrector runs again from the root.
+    Changed,
+    /// The pieces do not settle (they cycle or a budget is used up): the
+    /// step fails and is cut.
+    Failed,
+}
+
+/// Corrections on a new frozen piece that one continuation step may make
+/// (after [`PieceCheck::Changed`]) before the step counts as failed.
+pub const MAX_PIECE_RETRIES: usize = 8;
 
 /// Initial direction of the branch in the parameter.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -477,6 +513,59 @@ impl<P: ContinuationProblem + ?Sized> Tracer<'_, P> {
         })
     }
 
+    /// [`Self::correct`] with the piece of the start `y` frozen
+    /// ([`ContinuationProblem::freeze_piece`]), re-run on the next piece while
+    /// [`ContinuationProblem::check_piece`] reports [`PieceCheck::Changed`]
+    /// (at most [`MAX_PIECE_RETRIES`] times); then the unit tangent at the
+    /// root, oriented along `prev`, on the accepted piece. The piece is
+    /// released before it returns. Returns the corrector iterations on the
+    /// accepted piece (the step control's measure of nonlinearity; a change
+    /// of piece is not) and the tangent.
+    fn correct_on_piece(
+        &mut self,
+        y: &mut Scaled,
+        c: &[f64],
+        target: f64,
+        prev: &[f64],
+    ) -> Result<(usize, Scaled)> {
+        let p = self.unscale(y);
+        let out = match self.prob.freeze_piece(&self.xbuf, p) {
+            Ok(()) => self.correct_pieces(y, c, target, prev),
+            Err(e) => Err(e),
+        };
+        self.prob.release_piece();
+        out
+    }
+
+    fn correct_pieces(
+        &mut self,
+        y: &mut Scaled,
+        c: &[f64],
+        target: f64,
+        prev: &[f64],
+    ) -> Result<(usize, Scaled)> {
+        let mut total = 0;
+        for _ in 0..=MAX_PIECE_RETRIES {
+            let it = self.correct(y, c, target)?;
+            total += it;
+            let p = self.unscale(y);
+            match self.prob.check_piece(&self.xbuf, p, self.set.tol)? {
+                PieceCheck::Consistent => {
+                    let t = self.tangent(y, prev)?;
+                    return Ok((it, t));
+                }
+                PieceCheck::Changed => {}
+                PieceCheck::Failed => break,
+            }
+        }
+        Err(Error::NoConvergence {
+            what: "continuation corrector (the active set of a piecewise-smooth problem \
+                   does not settle)",
+            iterations: total,
+            residual: self.set.tol,
+        })
+    }
+
     /// Test functions and stability at a converged scaled point with tangent `t`.
     fn evaluate(&mut self, y: &[f64], t: &[f64]) -> Result<(Vec<f64>, Option<bool>)> {
         let n = self.n;
@@ -519,8 +608,7 @@ impl<P: ContinuationProblem + ?Sized> Tracer<'_, P> {
     ) -> Result<(f64, Scaled)> {
         let mut y: Scaled = ya.iter().zip(ta).map(|(a, t)| a + s * t).collect();
         let target = dot(ta, ya) + s;
-        self.correct(&mut y, ta, target)?;
-        let t = self.tangent(&y, ta)?;
+        let (_, t) = self.correct_on_piece(&mut y, ta, target, ta)?;
         let v = match kind {
             SpecialKind::Fold => t[self.n],
             SpecialKind::Test(k) => self.evaluate(&y, &t)?.0.get(k).copied().unwrap_or(0.0),
@@ -658,8 +746,7 @@ pub fn continue_branch<P: ContinuationProblem + ?Sized>(
     };
     let mut y: Scaled = x0.iter().zip(&tr.sx).map(|(x, s)| x / s).collect();
     y.push(p0 / tr.sp);
-    let start_iterations = tr.correct(&mut y, &e_p, e_p[n] * p0 / tr.sp)?;
-    let t0 = tr.tangent(&y, &e_p)?;
+    let (start_iterations, t0) = tr.correct_on_piece(&mut y, &e_p, e_p[n] * p0 / tr.sp, &e_p)?;
     let first = tr.point(&y, t0, start_iterations, 0.0)?;
     let mut points = vec![first];
     let mut special = Vec::new();
@@ -676,10 +763,7 @@ pub fn continue_branch<P: ContinuationProblem + ?Sized>(
         let arc_a = last.arc_length;
         let mut yp: Scaled = ya.iter().zip(&ta).map(|(a, t)| a + ds * t).collect();
         let target = dot(&ta, &ya) + ds;
-        let attempt = tr.correct(&mut yp, &ta, target).and_then(|it| {
-            let t = tr.tangent(&yp, &ta)?;
-            Ok((it, t))
-        });
+        let attempt = tr.correct_on_piece(&mut yp, &ta, target, &ta);
         let (iterations, t) = match attempt {
             Ok((it, t)) if dot(&t, &ta) >= settings.max_turn => (it, t),
             Ok(_) | Err(_) => {
@@ -723,9 +807,7 @@ pub fn continue_branch<P: ContinuationProblem + ?Sized>(
                 .collect();
             let mut e = vec![0.0; n + 1];
             e[n] = 1.0;
-            let res = tr
-                .correct(&mut yb, &e, pb / tr.sp)
-                .and_then(|it| Ok((it, tr.tangent(&yb, &ta)?)));
+            let res = tr.correct_on_piece(&mut yb, &e, pb / tr.sp, &ta);
             if let Ok((it, tb)) = res {
                 let arc = arc_a + chord(&yb);
                 if let Ok(pt) = tr.point(&yb, tb, it, arc) {

@@ -897,3 +897,140 @@ fn dlft_stribeck_solve_survey_over_frequency() {
     }
     println!("{failures} of 33 solves did not converge");
 }
+
+/// Steady-state first harmonic `(Q1c, Q1s)` of the event-driven integration
+/// of the Stribeck oscillator of `stribeck_system` at `Ω = w` (Dopri5, 400
+/// periods, the last period sampled 4096 times), and its period-to-period
+/// change relative to `|Q1|`.
+fn stribeck_time_domain_q1(w: f64) -> ((f64, f64), f64) {
+    use stickslip::integrate::{solve as integrate, Dopri5, Output, SolveOptions, Tolerances};
+    let sys = stribeck_system(Harmonic::uniform(0.1, w).unwrap());
+    let period = std::f64::consts::TAU / w;
+    let n = 4096;
+    let t_end = 400.0 * period;
+    let grid: Vec<f64> = (0..=2 * n)
+        .map(|j| t_end - 2.0 * period + period * j as f64 / n as f64)
+        .collect();
+    let y0 = sys.state(0.0, &[0.0], &[0.0]).unwrap();
+    let mut dopri = Dopri5::new(Tolerances::new(1e-11, 1e-13).unwrap());
+    let opts = SolveOptions::new(Output::Grid(grid.clone())).max_steps(10_000_000);
+    let traj = integrate(&sys, &mut dopri, &y0, (0.0, t_end), &opts).unwrap();
+    let xi = sys.position_index(0);
+    let coeffs = |first: usize| {
+        let (mut c, mut s) = (0.0, 0.0);
+        for (j, &t) in grid.iter().enumerate().skip(first).take(n) {
+            let x = traj.state(j)[xi];
+            c += 2.0 / n as f64 * x * (w * t).cos();
+            s += 2.0 / n as f64 * x * (w * t).sin();
+        }
+        (c, s)
+    };
+    let (c1, s1) = coeffs(n);
+    let (p1, q1) = coeffs(0);
+    ((c1, s1), (c1 - p1).hypot(s1 - q1) / c1.hypot(s1))
+}
+
+#[test]
+fn dlft_stribeck_frequency_continuation_matches_standalone_solves_and_integration() {
+    // the forced response of the Stribeck oscillator (ẍ + 0.02 ẋ + x + λ =
+    // 0.1 sin Ωt, set-valued contact with static limit 0.05 and kinetic
+    // 0.03 in fast slip) traced in Ω from 0.6 across the resonance to 1.6:
+    // the corrector freezes the stick/slip set of the predictor and re-checks
+    // it at its root (`ContinuationProblem::check_piece`). Every point
+    // against a standalone `solve` at the same Ω from the linear guess, and
+    // the branch at Ω = 0.9 and 1.3 against the event-driven integration
+    use stickslip::continuation::{ContinuationSettings, StopReason};
+    let (h, n_t) = (5, 128);
+    let mut hb = stribeck_hb(h, n_t, 1.0);
+    let w0 = 0.6;
+    let x0 = hb.linear_guess(w0).unwrap();
+    let (x0, _, _) = solve_stribeck(&mut hb, &x0, w0);
+    let cs = ContinuationSettings::new((0.6, 1.6), 0.02)
+        .unwrap()
+        .max_points(2000);
+    let branch = hb.frequency_response(&x0, w0, &cs).unwrap();
+    let last = branch.points.last().map_or(f64::NAN, |p| p.p);
+    println!(
+        "{} points, stop {:?} at Ω = {last}",
+        branch.points.len(),
+        branch.stop
+    );
+    assert_eq!(branch.stop, StopReason::ParameterBound, "stopped at {last}");
+    let settings = NewtonSettings::default()
+        .tolerance(1e-10)
+        .unwrap()
+        .max_iterations(100);
+    let (mut worst, mut failed, mut peak, mut same) = (0.0_f64, 0, (0.0, 0.0), 0);
+    for pt in &branch.points {
+        let a = hb.amplitude(&pt.x, 0, 1);
+        if a > peak.1 {
+            peak = (pt.p, a);
+        }
+        let guess = hb.linear_guess(pt.p).unwrap();
+        match hb.solve(&guess, pt.p, &settings) {
+            Ok(sol) => {
+                let scale = sol.x.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+                let d = max_diff(&pt.x, &sol.x) / scale;
+                if d <= 1e-8 {
+                    same += 1;
+                } else {
+                    println!(
+                        "  Ω {:.5}: branch |Q1| {:.6}, standalone {:.6}, relative {d:.1e}",
+                        pt.p,
+                        a,
+                        hb.amplitude(&sol.x, 0, 1)
+                    );
+                }
+                worst = worst.max(d);
+            }
+            Err(f) => {
+                println!("  Ω {:.5}: standalone failed: {f}", pt.p);
+                failed += 1
+            }
+        }
+    }
+    println!(
+        "peak |Q1| {:.5} at Ω = {:.4}; standalone solves: {failed} failed, worst relative \
+         difference {worst:.1e}",
+        peak.1, peak.0
+    );
+    // the branch crosses the resonance of the oscillator (between the
+    // stuck-free linear resonance 1 and the frequencies around it)
+    assert!(branch.points.first().unwrap().p <= 0.6 + 1e-12 && last >= 1.6 - 1e-12);
+    assert!(peak.0 > 0.8 && peak.0 < 1.2, "{peak:?}");
+    println!("{same} of {} points equal to 1e-8", branch.points.len());
+    // measured (H = 5, N_t = 128): 63 points; 55 equal the standalone solve
+    // to 1e-8; 6 differ by up to 1.1e-2 (relative, max norm): there the two
+    // Newton paths end on different stick/slip sets that both pass the
+    // march's tests with the slip hysteresis at onset (the same freedom as
+    // the ε spread of `dlft_stribeck_converges_to_event_driven_integration`),
+    // 10x below the truncation error against integration measured below;
+    // the standalone Newton from the linear guess fails at 2 points
+    // (Ω = 1.357, 1.441: no decrease of the free residual), where the branch
+    // converged
+    assert!(same * 10 >= 8 * branch.points.len(), "{same}");
+    assert!(failed <= 2, "{failed}");
+    assert!(worst < 2e-2, "{worst:e}");
+    let mut truncation = f64::INFINITY;
+    for w in [0.9, 1.3] {
+        // the branch at Ω = w: Newton at fixed Ω from the nearest point
+        let near = branch
+            .points
+            .iter()
+            .min_by(|a, b| (a.p - w).abs().total_cmp(&(b.p - w).abs()))
+            .unwrap();
+        let (x, _, _) = solve_stribeck(&mut hb, &near.x, w);
+        let (a, b) = hb.harmonic(&x, 0, 1);
+        let ((c1, s1), drift) = stribeck_time_domain_q1(w);
+        let err = (c1 - a).hypot(s1 - b) / c1.hypot(s1);
+        println!("Ω = {w}: HB Q1 ({a:.6}, {b:.6}), time domain ({c1:.6}, {s1:.6}), relative {err:.2e}, drift {drift:.1e}");
+        assert!(drift < 1e-8);
+        // measured: 1.16e-1 (Ω = 0.9), 2.02e-1 (Ω = 1.3), the H = 5
+        // truncation error (9.4e-2 at H = 7, Ω = 1.1)
+        assert!(err < 0.25, "{err:e}");
+        truncation = truncation.min(err);
+    }
+    // the branch and the standalone solves differ by less than a fifth of
+    // the truncation error
+    assert!(worst < 0.2 * truncation, "{worst:e} against {truncation:e}");
+}

@@ -375,24 +375,6 @@ impl Aft {
         })
     }
 
-    /// The force of a slip decision `code` at sample `j` of a frozen set:
-    /// `±1` the kinetic force `λ_k(v_j)` in that direction, `±2` a breakaway
-    /// at the static limit `±f_s` (see [`Self::dlft_kinetic`]).
-    fn slip_force<K: Fn(f64, f64) -> (f64, f64)>(
-        &self,
-        j: usize,
-        code: i8,
-        f_s: f64,
-        kinetic: &K,
-    ) -> f64 {
-        let dir = f64::from(code.signum());
-        if code.abs() == 2 {
-            dir * f_s
-        } else {
-            kinetic(self.vel[j], dir).0
-        }
-    }
-
     /// Sample `j` of a frozen march slipping with decision `code` (`±1`, `±2`):
     /// its force and slope stored; returns the slider after it.
     fn frozen_slip_sample<K: Fn(f64, f64) -> (f64, f64)>(

@@ -118,7 +118,9 @@ use std::fmt::Debug;
 
 use nalgebra::DMatrix;
 
-use crate::continuation::{continue_branch, Branch, ContinuationProblem, ContinuationSettings};
+use crate::continuation::{
+    continue_branch, Branch, ContinuationProblem, ContinuationSettings, PieceCheck,
+};
 use crate::error::{finite, positive, Error, Result};
 use crate::excitation::Excitation;
 use crate::friction::{ContactState, FrictionLaw};
@@ -682,6 +684,8 @@ pub struct HarmonicBalance<L, E> {
     dlft_violation: Vec<f64>,
     /// Per element, `Aft::set_next` of its last frozen march.
     dlft_next: Vec<Vec<i8>>,
+    /// The sets a continuation step has frozen (`ContinuationProblem::check_piece`).
+    dlft_tried: Vec<Vec<Vec<i8>>>,
     /// Sensitivity of the residual to a second parameter (forcing or load
     /// factor) while a [`ParameterProblem`] evaluates its Jacobian with
     /// DLFT contacts (full-ring rows; empty without DLFT).
@@ -1113,6 +1117,7 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
             dlft_violation: vec![0.0; dlft_sets.len()],
             dlft_next: dlft_sets.clone(),
             dlft_sets,
+            dlft_tried: Vec::new(),
             dlft_frozen: false,
             dlft_q: if has_dlft {
                 vec![0.0; n * m]
@@ -2680,6 +2685,38 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
         Ok(SetCheck::Next)
     }
 
+    /// [`ContinuationProblem::freeze_piece`] for both problem views: with a
+    /// DLFT contact with a Stribeck drop, freezes the active set the free
+    /// march takes at `(x, Ω)`.
+    fn dlft_freeze_piece(&mut self, x: &[f64], omega: f64) -> Result<()> {
+        self.dlft_tried.clear();
+        if !self.dlft_sets.iter().any(|s| !s.is_empty()) {
+            return Ok(());
+        }
+        let mut r = vec![0.0; self.unknowns()];
+        self.dlft_frozen = false;
+        self.residual(x, omega, &mut r)?;
+        self.dlft_frozen = true;
+        Ok(())
+    }
+
+    /// [`ContinuationProblem::check_piece`] for both problem views
+    /// ([`Self::dlft_check_set`] at the corrector's root).
+    fn dlft_check_piece(&mut self, x: &[f64], omega: f64, tol: f64) -> Result<PieceCheck> {
+        if !self.dlft_frozen {
+            return Ok(PieceCheck::Consistent);
+        }
+        let mut tried = std::mem::take(&mut self.dlft_tried);
+        let mut work = vec![0.0; self.unknowns()];
+        let out = self.dlft_check_set(x, omega, tol, &mut tried, &mut work);
+        self.dlft_tried = tried;
+        Ok(match out? {
+            SetCheck::Consistent { .. } => PieceCheck::Consistent,
+            SetCheck::Next => PieceCheck::Changed,
+            SetCheck::Cycle { .. } => PieceCheck::Failed,
+        })
+    }
+
     /// Traces the frequency response from `x0` at `omega0` with
     /// [`continue_branch`] (parameter `p = Ω`; `settings.p_range()` the
     /// frequency range). Stability and the peak are reported if enabled.
@@ -2814,6 +2851,17 @@ impl<L: FrictionLaw, E: Excitation> ContinuationProblem for ParameterProblem<'_,
         let omega = self.set(p)?;
         ContinuationProblem::stable(self.hb, x, omega)
     }
+    fn freeze_piece(&mut self, x: &[f64], p: f64) -> Result<()> {
+        let omega = self.set(p)?;
+        self.hb.dlft_freeze_piece(x, omega)
+    }
+    fn check_piece(&mut self, x: &[f64], p: f64, tol: f64) -> Result<PieceCheck> {
+        let omega = self.set(p)?;
+        self.hb.dlft_check_piece(x, omega, tol)
+    }
+    fn release_piece(&mut self) {
+        self.hb.dlft_frozen = false;
+    }
 }
 
 impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
@@ -2911,5 +2959,14 @@ impl<L: FrictionLaw, E: Excitation> ContinuationProblem for HarmonicBalance<L, E
         } else {
             Ok(None)
         }
+    }
+    fn freeze_piece(&mut self, x: &[f64], p: f64) -> Result<()> {
+        self.dlft_freeze_piece(x, p)
+    }
+    fn check_piece(&mut self, x: &[f64], p: f64, tol: f64) -> Result<PieceCheck> {
+        self.dlft_check_piece(x, p, tol)
+    }
+    fn release_piece(&mut self) {
+        self.dlft_frozen = false;
     }
 }
