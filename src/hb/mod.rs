@@ -2597,6 +2597,24 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
                     lu = None;
                     continue;
                 }
+                if kinetic && self.dlft_frozen && tried.len() < MAX_SET_FREEZES {
+                    // no descent on the frozen set from X: freeze the set the
+                    // free march takes at X instead, if it is a new one
+                    let current = self.dlft_sets.clone();
+                    self.dlft_frozen = false;
+                    if let Err(e) = self.residual(&x, omega, &mut r) {
+                        return Err(fail(e, x, it + 1, history));
+                    }
+                    if self.dlft_sets != current && !tried.contains(&self.dlft_sets) {
+                        tried.push(current);
+                        self.dlft_frozen = true;
+                        if let Err(e) = self.residual(&x, omega, &mut r) {
+                            return Err(fail(e, x, it + 1, history));
+                        }
+                        lu = None;
+                        continue;
+                    }
+                }
                 let e = Error::NoConvergence {
                     what: "harmonic-balance Newton (line search found no decrease)",
                     iterations: it + 1,
