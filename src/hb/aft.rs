@@ -234,6 +234,30 @@ impl Aft {
         self.vel.copy_from_slice(&self.ud);
     }
 
+    /// Sample `j` of the DLFT march slipping in direction `slip` (±1): the
+    /// kinetic force `λ_j = λ_k(v_j)` and its slope `∂λ_k/∂v` stored; returns
+    /// the slider `s = Ũ_j − λ_j/ε` after it.
+    fn dlft_slip_sample<K: Fn(f64, f64) -> (f64, f64)>(
+        &mut self,
+        j: usize,
+        slip: f64,
+        eps: f64,
+        kinetic: &K,
+    ) -> Result<f64> {
+        let (lam, slope) = kinetic(self.vel[j], slip);
+        if !(lam.is_finite() && slope.is_finite()) {
+            return Err(Error::InvalidParameter {
+                name: "kinetic friction force",
+                value: if lam.is_finite() { slope } else { lam },
+                reason: "the friction law returned a non-finite slip force or slope",
+            });
+        }
+        self.f[j] = lam;
+        self.kin_b[j] = slope;
+        self.stick[j] = false;
+        Ok(self.u[j] - lam / eps)
+    }
+
     /// DLFT correction march of a set-valued contact with a Stribeck drop
     /// (static limit `f_s` above the kinetic force), on the prediction
     /// `Ũ_j = Λ̂_j/ε` in `u` and the slip velocity `v_j` of
@@ -259,31 +283,12 @@ impl Aft {
     /// are not taken but read from it: one sweep from its first slip sample
     /// (all stick: the virgin stick `s = 0`). For the set the free march
     /// takes, the frozen march gives the same numbers; for a fixed set the
-    /// force is a smooth function of `Ũ` and `u̇` (no stick/slip switch).
-    /// Sample `j` of the DLFT march slipping in direction `slip` (±1): the
-    /// kinetic force `λ_j = λ_k(v_j)` and its slope `∂λ_k/∂v` stored; returns
-    /// the slider `s = Ũ_j − λ_j/ε` after it.
-    fn dlft_slip_sample<K: Fn(f64, f64) -> (f64, f64)>(
-        &mut self,
-        j: usize,
-        slip: f64,
-        eps: f64,
-        kinetic: &K,
-    ) -> Result<f64> {
-        let (lam, slope) = kinetic(self.vel[j], slip);
-        if !(lam.is_finite() && slope.is_finite()) {
-            return Err(Error::InvalidParameter {
-                name: "kinetic friction force",
-                value: if lam.is_finite() { slope } else { lam },
-                reason: "the friction law returned a non-finite slip force or slope",
-            });
-        }
-        self.f[j] = lam;
-        self.kin_b[j] = slope;
-        self.stick[j] = false;
-        Ok(self.u[j] - lam / eps)
-    }
-
+    /// force is a smooth function of `Ũ` and `u̇` (no stick/slip switch). A
+    /// frozen code `±2` is a breakaway: the sample slips at the static limit
+    /// `±f_s` (the resolution of two alternating sets in
+    /// `HarmonicBalance::solve`). A second sweep takes the free march's tests
+    /// on the frozen decisions with the periodic slider (`Self::set_test`)
+    /// into `set_violation` and `set_next`.
     pub(crate) fn dlft_kinetic<K: Fn(f64, f64) -> (f64, f64)>(
         &mut self,
         eps: f64,
@@ -993,11 +998,11 @@ mod tests {
         let set = aft.set.clone();
         let f = aft.f.clone();
         assert_ne!(set[0], 0, "the case must slip at the first sample");
-        assert!(set.iter().any(|&c| c == 0) && set.iter().any(|&c| c < 0));
+        assert!(set.contains(&0) && set.iter().any(|&c| c < 0));
         aft.dlft_kinetic(1.0, 1.0, 1.0, Some(&set), kinetic)
             .unwrap();
-        for j in 0..n {
-            assert!((aft.f[j] - f[j]).abs() < 1e-14, "sample {j}");
+        for (j, (a, b)) in aft.f.iter().zip(&f).enumerate() {
+            assert!((a - b).abs() < 1e-14, "sample {j}");
         }
         assert!(aft.set_violation <= 1e-12, "{}", aft.set_violation);
         assert_eq!(aft.set_next, set);

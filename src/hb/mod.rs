@@ -85,7 +85,10 @@
 //! [`HarmonicBalance::solve`] freezes the stick/slip set and accepts a set
 //! that is self-consistent with a slip hysteresis (documented there).
 //! Continuation in the forcing or the load factor ([`Parameter`]) includes
-//! the sensitivity of the DLFT prediction to that factor.
+//! the sensitivity of the DLFT prediction to that factor; with a Stribeck
+//! drop every continuation (Ω included) freezes the predictor's set and
+//! re-checks it at the corrector's root
+//! ([`ContinuationProblem::check_piece`]).
 //! DLFT contacts work under the cyclic reduction (evaluated on all sectors).
 //! Hill stability is not available with a dynamic law (its state adds
 //! exponents) or a DLFT contact (rigid stick gives an exact zero Floquet
@@ -2399,7 +2402,13 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
     /// [`Self::residual`] at `X` (the free march) then differs by the force
     /// jump at the samples held in slip. Otherwise the broken decisions are
     /// changed to the free march's and that set is frozen in turn (at most
-    /// 64 sets; a set met again ends the solve with [`Error::NoConvergence`]).
+    /// 64 sets). A next set met before (two sets trading samples) is replaced
+    /// by the breakaway resolution: the samples on which the two differ slip
+    /// at the static limit `±N f_s` (the end value of the convexified force
+    /// jump at breakaway, tested by `σ λ_pre,j ≥ N f_s`); a set met again
+    /// after that ends the solve with [`Error::NoConvergence`]. If Newton finds
+    /// no decrease on a frozen set, the set the free march takes at the
+    /// iterate is frozen instead when it is new (`docs/frequency-domain.md`).
     ///
     /// Errors ([`HbFailure`], with the last iterate `X`, its residual norm, the
     /// iterations and the residual history; `?` turns it into its
