@@ -3,8 +3,12 @@
 //! der Pol (μ = 1000) against Hairer's reference at a tight tolerance.
 
 use nalgebra::DMatrix;
-use stickslip::integrate::{Integrator, Rodas5p, Tolerances};
+use stickslip::integrate::{Integrator, Rodas5p, Stepper, Tolerances};
 use stickslip::system::{OdeJacobian, OdeSystem};
+
+#[path = "common/van_der_pol.rs"]
+mod van_der_pol;
+use van_der_pol::HAIRER_REFERENCE;
 
 fn sci(v: &[f64]) -> String {
     let items: Vec<String> = v.iter().map(|x| format!("{x:.2e}")).collect();
@@ -149,54 +153,19 @@ fn dense_output_is_of_order_four() {
     }
 }
 
-const MU: f64 = 1000.0;
-struct VanDerPol;
-impl OdeSystem for VanDerPol {
-    fn dim(&self) -> usize {
-        2
-    }
-    fn rhs(&self, _t: f64, y: &[f64], dy: &mut [f64]) {
-        dy[0] = y[1];
-        dy[1] = MU * (1.0 - y[0] * y[0]) * y[1] - y[0];
-    }
-}
-impl OdeJacobian for VanDerPol {
-    fn jacobian(&self, _t: f64, y: &[f64], jac: &mut DMatrix<f64>) {
-        jac[(0, 0)] = 0.0;
-        jac[(0, 1)] = 1.0;
-        jac[(1, 0)] = -2.0 * MU * y[0] * y[1] - 1.0;
-        jac[(1, 1)] = MU * (1.0 - y[0] * y[0]);
-    }
-}
-
 #[test]
 fn van_der_pol_mu_1000_matches_hairer_reference() {
     // Hairer's test set "vdpol", res_exact_pic at τ = 1, 2 (t = 1000, 2000)
-    let reference = [
-        (1000.0, [-0.186364625480813e1, 0.753543086543546e0 / MU]),
-        (2000.0, [0.1706167732170456e1, -0.8928097010248257e0 / MU]),
-    ];
+    let reference = &HAIRER_REFERENCE[..2];
     let mut r = Rodas5p::new(Tolerances::new(1e-9, 1e-11).unwrap());
-    let r: &mut dyn Integrator<VanDerPol> = &mut r;
-    r.init(&VanDerPol, 0.0, &[2.0, 0.0], reference[0].0)
-        .unwrap();
-    for (t_stop, lit) in reference {
-        if r.t() > 0.0 {
-            r.set_stop_time(t_stop).unwrap();
-        }
-        while r.t() < t_stop {
-            r.step(&VanDerPol).unwrap();
-        }
-        let y = r.state();
-        let rel = [
-            ((y[0] - lit[0]) / lit[0]).abs(),
-            ((y[1] - lit[1]) / lit[1]).abs(),
-        ];
+    let states = van_der_pol::states_at(&mut r, reference);
+    for ((t_stop, lit), y) in reference.iter().zip(&states) {
+        let rel = van_der_pol::relative_errors(y, lit);
         println!(
             "Rodas5P Van der Pol t = {t_stop}: rel. errors {}",
             sci(&rel)
         );
         assert!(rel[0] < 1e-6 && rel[1] < 1e-5, "t = {t_stop}: {rel:?}");
     }
-    println!("{:?}", r.stats());
+    println!("{:?}", Stepper::stats(&r));
 }

@@ -5,8 +5,12 @@
 //! the cubic Hermite dense output.
 
 use nalgebra::DMatrix;
-use stickslip::integrate::{Integrator, JacobianReuse, Ros34pw2, Tolerances};
+use stickslip::integrate::{Integrator, JacobianReuse, Ros34pw2, Stepper, Tolerances};
 use stickslip::system::{OdeJacobian, OdeSystem};
+
+#[path = "common/van_der_pol.rs"]
+mod van_der_pol;
+use van_der_pol::HAIRER_REFERENCE;
 
 fn run<S: OdeJacobian>(
     solver: &mut dyn Integrator<S>,
@@ -166,51 +170,13 @@ fn hermite_dense_output_is_of_order_three() {
     }
 }
 
-const MU: f64 = 1000.0;
-struct VanDerPol;
-impl OdeSystem for VanDerPol {
-    fn dim(&self) -> usize {
-        2
-    }
-    fn rhs(&self, _t: f64, y: &[f64], dy: &mut [f64]) {
-        dy[0] = y[1];
-        dy[1] = MU * (1.0 - y[0] * y[0]) * y[1] - y[0];
-    }
-}
-impl OdeJacobian for VanDerPol {
-    fn jacobian(&self, _t: f64, y: &[f64], jac: &mut DMatrix<f64>) {
-        jac[(0, 0)] = 0.0;
-        jac[(0, 1)] = 1.0;
-        jac[(1, 0)] = -2.0 * MU * y[0] * y[1] - 1.0;
-        jac[(1, 1)] = MU * (1.0 - y[0] * y[0]);
-    }
-}
-
 #[test]
 fn van_der_pol_mu_1000_matches_hairer_reference_with_reused_jacobians() {
-    // Hairer's test set "vdpol" (ε = 1e−6), res_exact_pic at τ = 1, 2, 3 =
-    // t = 1000, 2000, 3000 (second component scaled by 1/μ), as in tests/stiff.rs
-    let reference = [
-        (1000.0, [-0.186364625480813e1, 0.753543086543546e0 / MU]),
-        (2000.0, [0.1706167732170456e1, -0.8928097010248257e0 / MU]),
-        (3000.0, [-0.1510606936744095e1, 0.1178380000730945e1 / MU]),
-    ];
+    // Hairer's test set "vdpol" (ε = 1e−6) at t = 1000, 2000, 3000, as in tests/stiff.rs
     let mut w = Ros34pw2::new(Tolerances::new(1e-7, 1e-9).unwrap());
-    let w: &mut dyn Integrator<VanDerPol> = &mut w;
-    w.init(&VanDerPol, 0.0, &[2.0, 0.0], reference[0].0)
-        .unwrap();
-    for (t_stop, lit) in reference {
-        if w.t() > 0.0 {
-            w.set_stop_time(t_stop).unwrap();
-        }
-        while w.t() < t_stop {
-            w.step(&VanDerPol).unwrap();
-        }
-        let y = w.state();
-        let rel = [
-            ((y[0] - lit[0]) / lit[0]).abs(),
-            ((y[1] - lit[1]) / lit[1]).abs(),
-        ];
+    let states = van_der_pol::states_at(&mut w, &HAIRER_REFERENCE);
+    for ((t_stop, lit), y) in HAIRER_REFERENCE.iter().zip(&states) {
+        let rel = van_der_pol::relative_errors(y, lit);
         println!("Van der Pol t = {t_stop}: rel. errors {}", sci(&rel));
         assert!(rel[0] < 1e-4 && rel[1] < 1e-3, "t = {t_stop}: {rel:?}");
     }

@@ -13,6 +13,10 @@ use stickslip::integrate::{
 };
 use stickslip::system::{OdeJacobian, OdeSystem};
 
+#[path = "common/van_der_pol.rs"]
+mod van_der_pol;
+use van_der_pol::{VanDerPol, HAIRER_REFERENCE};
+
 const CONTROLLERS: [StepController; 3] = [
     StepController::Standard,
     StepController::Predictive,
@@ -34,28 +38,6 @@ impl OdeSystem for ProtheroRobinson {
 impl OdeJacobian for ProtheroRobinson {
     fn jacobian(&self, _t: f64, _y: &[f64], jac: &mut DMatrix<f64>) {
         jac[(0, 0)] = LAMBDA;
-    }
-}
-
-const MU: f64 = 1000.0;
-/// Van der Pol, `μ = 1000`, in Hairer's test-set scaling of the time only:
-/// `x'' − μ (1 − x²) x' + x = 0`, `y = (x, x')`.
-struct VanDerPol;
-impl OdeSystem for VanDerPol {
-    fn dim(&self) -> usize {
-        2
-    }
-    fn rhs(&self, _t: f64, y: &[f64], dy: &mut [f64]) {
-        dy[0] = y[1];
-        dy[1] = MU * (1.0 - y[0] * y[0]) * y[1] - y[0];
-    }
-}
-impl OdeJacobian for VanDerPol {
-    fn jacobian(&self, _t: f64, y: &[f64], jac: &mut DMatrix<f64>) {
-        jac[(0, 0)] = 0.0;
-        jac[(0, 1)] = 1.0;
-        jac[(1, 0)] = -2.0 * MU * y[0] * y[1] - 1.0;
-        jac[(1, 1)] = MU * (1.0 - y[0] * y[0]);
     }
 }
 
@@ -98,7 +80,7 @@ fn every_controller_reaches_the_prothero_robinson_closed_form() {
 #[test]
 fn predictive_and_pi_controllers_reject_fewer_van_der_pol_steps_at_equal_accuracy() {
     // Hairer's test set "vdpol", res_exact_pic at τ = 2 (t = 2000)
-    let lit = [0.1706167732170456e1, -0.8928097010248257e0 / MU];
+    let (t_lit, lit) = HAIRER_REFERENCE[1];
     let tol = Tolerances::new(1e-6, 1e-6).unwrap();
     let mut rejected = Vec::new();
     for c in CONTROLLERS {
@@ -106,12 +88,9 @@ fn predictive_and_pi_controllers_reject_fewer_van_der_pol_steps_at_equal_accurac
             &mut Rodas4::new(tol).with_step_controller(c),
             &VanDerPol,
             &[2.0, 0.0],
-            2000.0,
+            t_lit,
         );
-        let rel = [
-            ((y[0] - lit[0]) / lit[0]).abs(),
-            ((y[1] - lit[1]) / lit[1]).abs(),
-        ];
+        let rel = van_der_pol::relative_errors(&[y[0], y[1]], &lit);
         println!("{c:?}: rel. errors {:.2e}, {:.2e}, {s:?}", rel[0], rel[1]);
         // equal accuracy: within 1e-5 (the elementary controller: 2.7e-6, 4.4e-6)
         assert!(rel[0] < 1e-5 && rel[1] < 1e-5, "{c:?}: {rel:?}");

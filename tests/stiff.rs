@@ -4,9 +4,13 @@
 //! error paths (blow-up, dense output outside the step).
 
 use nalgebra::DMatrix;
-use stickslip::integrate::{Integrator, Rodas4, Tolerances};
+use stickslip::integrate::{Integrator, Rodas4, Stepper, Tolerances};
 use stickslip::system::{OdeJacobian, OdeSystem};
 use stickslip::Error;
+
+#[path = "common/van_der_pol.rs"]
+mod van_der_pol;
+use van_der_pol::HAIRER_REFERENCE;
 
 /// Runs `solver` from `(t0, y0)` to `t_end`; returns the final state.
 fn run<S: OdeJacobian>(
@@ -233,56 +237,13 @@ fn adaptive_error_scales_with_tolerance() {
 // Van der Pol, y1' = y2, y2' = μ((1 − y1²) y2 − y1)/… in the unscaled form
 // y1'' − μ(1 − y1²) y1' + y1 = 0, μ = 1000, y(0) = (2, 0)
 
-const MU: f64 = 1000.0;
-
-struct VanDerPol;
-impl OdeSystem for VanDerPol {
-    fn dim(&self) -> usize {
-        2
-    }
-    fn rhs(&self, _t: f64, y: &[f64], dy: &mut [f64]) {
-        dy[0] = y[1];
-        dy[1] = MU * (1.0 - y[0] * y[0]) * y[1] - y[0];
-    }
-}
-impl OdeJacobian for VanDerPol {
-    fn jacobian(&self, _t: f64, y: &[f64], jac: &mut DMatrix<f64>) {
-        jac[(0, 0)] = 0.0;
-        jac[(0, 1)] = 1.0;
-        jac[(1, 0)] = -2.0 * MU * y[0] * y[1] - 1.0;
-        jac[(1, 1)] = MU * (1.0 - y[0] * y[0]);
-    }
-}
-
-/// Hairer's VDPOL reference solution (test set "vdpol", ε = 1e−6, y(0) = (2, 0),
-/// values at τ = 1, 2, 3 of `res_exact_pic`,
-/// <http://www.unige.ch/~hairer/testset/stiff/vdpol/>). With t = μτ and
-/// ε = 1/μ² it is this problem at t = 1000, 2000, 3000, with Hairer's second
-/// component `dy1/dτ = μ y2`.
-const VDP_REF: [(f64, [f64; 2]); 3] = [
-    (1000.0, [-0.186364625480813e1, 0.753543086543546e0 / MU]),
-    (2000.0, [0.1706167732170456e1, -0.8928097010248257e0 / MU]),
-    (3000.0, [-0.1510606936744095e1, 0.1178380000730945e1 / MU]),
-];
-
 /// Integrates Van der Pol over [0, 3000], stopping on the reference times;
 /// returns the states there and the accepted and rejected steps.
 fn van_der_pol(rtol: f64, atol: f64) -> (Vec<[f64; 2]>, usize, usize) {
     let mut r = Rodas4::new(Tolerances::new(rtol, atol).unwrap());
-    let r: &mut dyn Integrator<VanDerPol> = &mut r;
-    r.init(&VanDerPol, 0.0, &[2.0, 0.0], VDP_REF[0].0).unwrap();
-    let mut states = Vec::new();
-    for (t_stop, _) in VDP_REF {
-        if r.t() > 0.0 {
-            r.set_stop_time(t_stop).unwrap();
-        }
-        while r.t() < t_stop {
-            r.step(&VanDerPol).unwrap();
-        }
-        assert_eq!(r.t(), t_stop);
-        states.push([r.state()[0], r.state()[1]]);
-    }
-    (states, r.stats().accepted, r.stats().rejected)
+    let states = van_der_pol::states_at(&mut r, &HAIRER_REFERENCE);
+    let s = Stepper::stats(&r);
+    (states, s.accepted, s.rejected)
 }
 
 #[test]
@@ -294,10 +255,8 @@ fn van_der_pol_mu_1000_matches_hairer_reference() {
          rtol 1e-10: {tight_steps} steps"
     );
     assert!(steps < 5000, "{steps} steps");
-    // errors relative to each component (y2 ~ 1e-3 on the slow branches)
-    let rel =
-        |a: &[f64; 2], b: &[f64; 2]| [((a[0] - b[0]) / b[0]).abs(), ((a[1] - b[1]) / b[1]).abs()];
-    for (((t, lit), y), yt) in VDP_REF.iter().zip(&states).zip(&tight) {
+    let rel = van_der_pol::relative_errors;
+    for (((t, lit), y), yt) in HAIRER_REFERENCE.iter().zip(&states).zip(&tight) {
         let (e, et) = (rel(y, lit), rel(yt, lit));
         println!(
             "t = {t}: rel. errors vs Hairer: rtol 1e-6 {}, rtol 1e-10 {}",
