@@ -571,40 +571,14 @@ fn dlft_stribeck_converges_to_event_driven_integration() {
     // stick while |holding force| ≤ N f_s, slip at N g(v) sgn v) against DLFT
     // with the Stribeck march as H grows, for two penalties a decade apart:
     // each HB solve must converge (no last iterate of a failed Newton).
-    use stickslip::integrate::{solve as integrate, Dopri5, Output, SolveOptions, Tolerances};
     let w = 1.1;
-    let sys = stribeck_system(Harmonic::uniform(0.1, w).unwrap());
-    let period = std::f64::consts::TAU / w;
-    let n = 4096;
-    let t_end = 400.0 * period;
-    let grid: Vec<f64> = (0..=2 * n)
-        .map(|j| t_end - 2.0 * period + period * j as f64 / n as f64)
-        .collect();
-    let y0 = sys.state(0.0, &[0.0], &[0.0]).unwrap();
-    let mut dopri = Dopri5::new(Tolerances::new(1e-11, 1e-13).unwrap());
-    let opts = SolveOptions::new(Output::Grid(grid.clone())).max_steps(10_000_000);
-    let traj = integrate(&sys, &mut dopri, &y0, (0.0, t_end), &opts).unwrap();
-    let xi = sys.position_index(0);
-    // harmonics 1 and 3 over the last period, and harmonic 1 over the one before
-    let coeffs = |first: usize, h: f64| {
-        let (mut c, mut s) = (0.0, 0.0);
-        for (j, &t) in grid.iter().enumerate().skip(first).take(n) {
-            let x = traj.state(j)[xi];
-            c += 2.0 / n as f64 * x * (h * w * t).cos();
-            s += 2.0 / n as f64 * x * (h * w * t).sin();
-        }
-        (c, s)
-    };
-    let (c1, s1) = coeffs(n, 1.0);
-    let (c3, s3) = coeffs(n, 3.0);
-    let (p1, q1) = coeffs(0, 1.0);
-    let a1 = c1.hypot(s1);
+    let ((c1, s1), (c3, s3), drift) = stribeck_time_domain(w);
     println!(
-        "time domain: Q1 ({c1:.8}, {s1:.8}), Q3 ({c3:.8}, {s3:.8}); period-to-period change {:.1e}",
-        (c1 - p1).hypot(s1 - q1) / a1
+        "time domain: Q1 ({c1:.8}, {s1:.8}), Q3 ({c3:.8}, {s3:.8}); period-to-period change {drift:.1e}"
     );
+    let a1 = c1.hypot(s1);
     // a periodic steady state (the oracle is meaningful)
-    assert!((c1 - p1).hypot(s1 - q1) < 1e-8 * a1);
+    assert!(drift < 1e-8);
     let mut rows = Vec::new();
     let mut previous: Vec<Option<(Hb, Vec<f64>)>> = vec![None, None];
     for (h, n_t) in [(7usize, 256usize), (15, 1024), (31, 4096)] {
@@ -898,11 +872,12 @@ fn dlft_stribeck_solve_survey_over_frequency() {
     println!("{failures} of 33 solves did not converge");
 }
 
-/// Steady-state first harmonic `(Q1c, Q1s)` of the event-driven integration
-/// of the Stribeck oscillator of `stribeck_system` at `Ω = w` (Dopri5, 400
-/// periods, the last period sampled 4096 times), and its period-to-period
-/// change relative to `|Q1|`.
-fn stribeck_time_domain_q1(w: f64) -> ((f64, f64), f64) {
+/// Steady-state harmonics 1 and 3, `(Qc, Qs)` each, of the event-driven
+/// integration of the Stribeck oscillator of `stribeck_system` at `Ω = w`
+/// (Dopri5, 400 periods, the last two periods sampled 4096 times each; stick
+/// while |holding force| ≤ N f_s, slip at N g(v) sgn v), and the first
+/// harmonic's period-to-period change relative to `|Q1|`.
+fn stribeck_time_domain(w: f64) -> ((f64, f64), (f64, f64), f64) {
     use stickslip::integrate::{solve as integrate, Dopri5, Output, SolveOptions, Tolerances};
     let sys = stribeck_system(Harmonic::uniform(0.1, w).unwrap());
     let period = std::f64::consts::TAU / w;
@@ -916,18 +891,23 @@ fn stribeck_time_domain_q1(w: f64) -> ((f64, f64), f64) {
     let opts = SolveOptions::new(Output::Grid(grid.clone())).max_steps(10_000_000);
     let traj = integrate(&sys, &mut dopri, &y0, (0.0, t_end), &opts).unwrap();
     let xi = sys.position_index(0);
-    let coeffs = |first: usize| {
+    // harmonic h over the period starting at sample `first`
+    let coeffs = |first: usize, h: f64| {
         let (mut c, mut s) = (0.0, 0.0);
         for (j, &t) in grid.iter().enumerate().skip(first).take(n) {
             let x = traj.state(j)[xi];
-            c += 2.0 / n as f64 * x * (w * t).cos();
-            s += 2.0 / n as f64 * x * (w * t).sin();
+            c += 2.0 / n as f64 * x * (h * w * t).cos();
+            s += 2.0 / n as f64 * x * (h * w * t).sin();
         }
         (c, s)
     };
-    let (c1, s1) = coeffs(n);
-    let (p1, q1) = coeffs(0);
-    ((c1, s1), (c1 - p1).hypot(s1 - q1) / c1.hypot(s1))
+    let (c1, s1) = coeffs(n, 1.0);
+    let (p1, q1) = coeffs(0, 1.0);
+    (
+        (c1, s1),
+        coeffs(n, 3.0),
+        (c1 - p1).hypot(s1 - q1) / c1.hypot(s1),
+    )
 }
 
 #[test]
@@ -1021,7 +1001,7 @@ fn dlft_stribeck_frequency_continuation_matches_standalone_solves_and_integratio
             .unwrap();
         let (x, _, _) = solve_stribeck(&mut hb, &near.x, w);
         let (a, b) = hb.harmonic(&x, 0, 1);
-        let ((c1, s1), drift) = stribeck_time_domain_q1(w);
+        let ((c1, s1), _, drift) = stribeck_time_domain(w);
         let err = (c1 - a).hypot(s1 - b) / c1.hypot(s1);
         println!("Ω = {w}: HB Q1 ({a:.6}, {b:.6}), time domain ({c1:.6}, {s1:.6}), relative {err:.2e}, drift {drift:.1e}");
         assert!(drift < 1e-8);
