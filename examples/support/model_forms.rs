@@ -40,7 +40,7 @@ use std::f64::consts::TAU;
 use stickslip::analysis::chaos::{largest_lyapunov, LyapunovOptions};
 use stickslip::analysis::dissipation::dissipation;
 use stickslip::analysis::sliding::{stick_slip_phases, Phase, StickCriterion};
-use stickslip::analysis::steady::{steady_state, SteadyOptions};
+use stickslip::analysis::steady::{steady_state, SteadyOptions, SteadyState};
 use stickslip::excitation::{Excitation, Harmonic, RampedHalfSine};
 use stickslip::friction::{CoulombStribeck, LuGre, MicroDamping};
 use stickslip::integrate::{
@@ -441,6 +441,39 @@ fn uniform_directions(
     vec![x, v]
 }
 
+/// The study's run-in from rest: the transient to `t1` (between two pulse
+/// edges, examples/support/disk.rs), then the stroboscopic steady-state test
+/// (tolerance 1e-4, 2 to `len.steady_periods` periods); returns its result,
+/// whose end `(t, y)` starts the measured window.
+fn settle<S: FrictionSystem, I: Integrator<S>>(
+    sys: &S,
+    integ: &mut I,
+    job: Job,
+    len: &Lengths,
+) -> Result<SteadyState> {
+    let period = TAU / job.omega();
+    let t1 = ((job.transient_scale * len.transient / period).ceil() + 1.0 / 120.0) * period;
+    let tr = solve(
+        sys,
+        integ,
+        &vec![0.0; sys.dim()],
+        (0.0, t1),
+        &SolveOptions::new(Output::Final),
+    )?;
+    let y1 = tr.last_state().ok_or("empty transient")?.to_vec();
+    steady_state(
+        sys,
+        integ,
+        &y1,
+        t1,
+        &SteadyOptions::new(period)?
+            .tolerance(1e-4)?
+            .min_periods(2)
+            .max_periods(len.steady_periods.max(2)),
+    )
+    .map_err(Into::into)
+}
+
 fn measure<S: FrictionSystem, I: Integrator<S>>(
     sys: &S,
     integ: &mut I,
@@ -451,27 +484,7 @@ fn measure<S: FrictionSystem, I: Integrator<S>>(
 ) -> Result<Measured> {
     let start = std::time::Instant::now();
     let period = TAU / job.omega();
-    // measurements start between two pulse edges (examples/support/disk.rs)
-    let t1 = ((job.transient_scale * len.transient / period).ceil() + 1.0 / 120.0) * period;
-    let y0 = vec![0.0; sys.dim()];
-    let tr = solve(
-        sys,
-        integ,
-        &y0,
-        (0.0, t1),
-        &SolveOptions::new(Output::Final),
-    )?;
-    let y1 = tr.last_state().ok_or("empty transient")?.to_vec();
-    let ss = steady_state(
-        sys,
-        integ,
-        &y1,
-        t1,
-        &SteadyOptions::new(period)?
-            .tolerance(1e-4)?
-            .min_periods(2)
-            .max_periods(len.steady_periods.max(2)),
-    )?;
+    let ss = settle(sys, integ, job, len)?;
     let (t2, y2) = (ss.t, ss.y.clone());
     let window = len.record_periods as f64 * period;
     let n = len.record_periods * len.samples_per_period;
@@ -743,26 +756,8 @@ pub fn diagnose_jenkins(job: Job, len: &Lengths, tol: Tolerances) -> Result<Jenk
     let d = MechanicalSystem::jenkins_ring(BLADES, slider, kb - ko, wave, params(ko))?;
     let mut integ = Dopri5::new(tol);
     let period = TAU / job.omega();
-    let t1 = ((job.transient_scale * len.transient / period).ceil() + 1.0 / 120.0) * period;
-    let tr = solve(
-        &d,
-        &mut integ,
-        &vec![0.0; d.dim()],
-        (0.0, t1),
-        &SolveOptions::new(Output::Final),
-    )?;
-    let y1 = tr.last_state().ok_or("empty transient")?.to_vec();
-    let ss = steady_state(
-        &d,
-        &mut integ,
-        &y1,
-        t1,
-        &SteadyOptions::new(period)?
-            .tolerance(1e-4)?
-            .min_periods(2)
-            .max_periods(len.steady_periods.max(2)),
-    )?;
-    let (t2, y2) = (ss.t, ss.y.clone());
+    let ss = settle(&d, &mut integ, job, len)?;
+    let (t2, y2) = (ss.t, ss.y);
     let window = len.record_periods as f64 * period;
     let n = len.record_periods * len.samples_per_period;
     let samples = n + n % 2;
