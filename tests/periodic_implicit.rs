@@ -220,16 +220,7 @@ fn chain_monodromy_block_and_dense_match_dopri5() -> Result<()> {
 #[test]
 fn lugre_chain_monodromy_column_weightings_match_dopri5() -> Result<()> {
     use stickslip::periodic::ColumnWeighting;
-    let law = LuGre::new(Stribeck::new(0.4, 0.3, 0.05, 2.0)?, 1e4, 100.0, 0.0)?;
-    let omega = 0.8;
-    let wave = RampedHalfSine::running_wave(0.5, 0.0, omega, 3, 1)?;
-    let params = ChainParams {
-        damping: 0.02,
-        normal_load: 0.3,
-        coupling: 0.1,
-    };
-    let chain = Chain::cyclic(3, law, wave, params)?;
-    let t = 2.0 * PI / omega;
+    let (chain, t) = common::lugre_chain(3)?;
     let t0 = 0.3;
     let warm = solve(
         &chain,

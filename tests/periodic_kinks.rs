@@ -28,6 +28,9 @@ use stickslip::prelude::*;
 use stickslip::system::{ChainParams, OdeJacobian, OdeSystem};
 use stickslip::Result;
 
+mod common;
+use common::lugre_chain;
+
 /// `m` uncoupled oscillators `ẍ_i + 2ζ|ẋ_i| + x_i = 0`, state `(x_i, ẋ_i)`;
 /// kink indicators `ẋ_i`, and with `touch` one more, `x_0²`, which touches
 /// zero without changing sign (no kink of the Jacobian there).
@@ -236,18 +239,6 @@ fn an_indicator_that_touches_zero_changes_nothing_bit_for_bit() -> Result<()> {
     // x₀² touches zero twice per period (x crosses zero) without a sign change
     assert_eq!(plain, touched);
     Ok(())
-}
-
-fn lugre_chain(n: usize) -> Result<(Chain<LuGre, RampedHalfSine>, f64)> {
-    let law = LuGre::new(Stribeck::new(0.4, 0.3, 0.05, 2.0)?, 1e4, 100.0, 0.0)?;
-    let omega = 0.8;
-    let wave = RampedHalfSine::running_wave(0.5, 0.0, omega, n, 1)?;
-    let params = ChainParams {
-        damping: 0.02,
-        normal_load: 0.3,
-        coupling: 0.1,
-    };
-    Ok((Chain::cyclic(n, law, wave, params)?, 2.0 * PI / omega))
 }
 
 fn warm<S: OdeJacobian>(sys: &S, t0: f64, span: f64) -> Result<Vec<f64>> {

@@ -223,17 +223,8 @@ fn lugre_krylov_with_rodas4_matches_full_monodromy(
     bound: f64,
     ew_same_orbit: bool,
 ) -> Result<()> {
-    let law = LuGre::new(Stribeck::new(0.4, 0.3, 0.05, 2.0)?, 1e4, 100.0, 0.0)?;
-    let omega = 0.8;
-    let wave = RampedHalfSine::running_wave(0.5, 0.0, omega, n, 1)?;
-    let params = ChainParams {
-        damping: 0.02,
-        normal_load: 0.3,
-        coupling: 0.1,
-    };
-    let chain = Chain::cyclic(n, law, wave, params)?;
+    let (chain, t) = common::lugre_chain(n)?;
     assert_eq!(chain.dim(), 3 * n);
-    let t = 2.0 * PI / omega;
     let t0 = 0.3;
     let warm = solve(
         &chain,

@@ -54,3 +54,22 @@ pub fn check_hb_jacobian<L: FrictionLaw, E: Excitation>(
         }
     }
 }
+
+/// The LuGre chain of the periodic-orbit tests: `n` blades in a ring, the
+/// Stribeck curve (0.4, 0.3, 0.05, 2.0) with σ0 = 1e4, σ1 = 100, a running
+/// half-sine wave of amplitude 0.5 at ω = 0.8 (1 ND), damping 0.02, normal
+/// load 0.3, coupling 0.1; with its forcing period `2π/ω`.
+pub fn lugre_chain(n: usize) -> stickslip::Result<(Chain<LuGre, RampedHalfSine>, f64)> {
+    let law = LuGre::new(Stribeck::new(0.4, 0.3, 0.05, 2.0)?, 1e4, 100.0, 0.0)?;
+    let omega = 0.8;
+    let wave = RampedHalfSine::running_wave(0.5, 0.0, omega, n, 1)?;
+    let params = ChainParams {
+        damping: 0.02,
+        normal_load: 0.3,
+        coupling: 0.1,
+    };
+    Ok((
+        Chain::cyclic(n, law, wave, params)?,
+        2.0 * std::f64::consts::PI / omega,
+    ))
+}
