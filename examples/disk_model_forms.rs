@@ -233,7 +233,8 @@ fn diagnose(picks: &[Pick], case_len: &Lengths, sweep_len: &Lengths) -> support:
                 "{} {} ND ratio {} at rtol {rtol:e}, atol {atol:e}: min sample {:.3e} (rerun {:.3e}), \
                  {} samples below −1e-12, {} mode switches in the window, slipping at the window \
                  start {} → {} after consistent_modes, energy audit W_in − W_visc − ΔE = {:.6e} \
-                 against Σ sampled dissipation {:.6e} (difference {:.3e}; breakaway jumps {:.6e}), {:.1} s",
+                 against Σ contact dissipation {:.6e} (difference {:.3e}; of which switch jumps \
+                 {:.6e}, the rerun's breakaway jumps {:.6e}), {:.1} s",
                 if p.sweep { "sweep" } else { "case" },
                 p.nd,
                 p.ratio,
@@ -247,6 +248,7 @@ fn diagnose(picks: &[Pick], case_len: &Lengths, sweep_len: &Lengths) -> support:
                 dg.audit.1,
                 dg.audit.0 - dg.audit.1,
                 dg.audit.2,
+                dg.audit.3,
                 start.elapsed().as_secs_f64()
             );
             for s in &dg.negatives {

@@ -310,7 +310,8 @@ fn run() -> support::Result<()> {
     } else {
         0.0
     };
-    // the slider's power by Simpson's rule on dense output, over the same period
+    // the slider's power (analysis::dissipation: Gauss–Legendre between the
+    // located switches, on the kept dense output), over the same period
     let y_last = traj.state(2 * per).to_vec();
     let d = dissipation(
         &sys,

@@ -734,10 +734,11 @@ pub struct JenkinsDiagnosis {
     /// Mode switches in the window.
     pub switches: usize,
     /// Energy audit of the window: input work − viscous loss − increase of
-    /// the mechanical and spring energy, against the sampled contact
-    /// dissipation (Simpson), and the energy of the breakaway jumps of the
-    /// rerun (stick → slip switches, `(λ₋² − λ₊²)/(2 k_t)` each).
-    pub audit: (f64, f64, f64),
+    /// the mechanical and spring energy, against the contact dissipation of
+    /// `dissipation` (slider power between the switches plus the switch
+    /// jumps), its switch jumps alone, and the energy of the breakaway jumps
+    /// of the rerun (stick → slip switches, `(λ₋² − λ₊²)/(2 k_t)` each).
+    pub audit: (f64, f64, f64, f64),
 }
 
 /// Repeats the sequence of [`run`] for a Jenkins job (transient, steady-state
@@ -886,6 +887,7 @@ pub fn diagnose_jenkins(job: Job, len: &Lengths, tol: Tolerances) -> Result<Jenk
     let audit = (
         diss.input_work - diss.viscous - (stored(e1) - stored(e0)),
         diss.energy.iter().sum(),
+        diss.switch_energy.iter().sum(),
         jumps,
     );
     Ok(JenkinsDiagnosis {

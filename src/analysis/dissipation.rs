@@ -13,9 +13,27 @@
 //! Constant-σ1 LuGre can be non-passive (`docs/model.md`, sec. 2); the
 //! instantaneous minimum of `P_j` is reported so that a negative dissipation
 //! shows up instead of being averaged away.
+//!
+//! A hybrid system (one with mode switches, [`OdeSystem::guards`](crate::system::OdeSystem::guards)) can also
+//! dissipate energy **in no time**: at a Jenkins breakaway the spring force
+//! drops from `N f_s` to the slip force `N g(u̇)` while `u` stays put, and the
+//! spring energy `(λ₋² − λ₊²)/(2 k_t)` is gone (docs/model.md sec. 9). Over a
+//! window `[t0, t1]` the energy dissipated in contact `j` is then
+//!
+//! ```text
+//! E_j = ∫ P_j dt + Σ_switches (V_j(y₋) − V_j(y₊))
+//!     = ∫ λ_j u̇_j dt − (V_j(t1) − V_j(t0))      (q, q̇ continuous at the switches)
+//! ```
+//!
+//! with `V_j` the stored energy ([`FrictionSystem::contact_energy`]); over a
+//! steady period `V_j` is periodic and `E_j = ∮ λ_j u̇_j dt`, the area of the
+//! force–displacement loop. [`dissipation`] evaluates the first form: the
+//! switches are located by the integrator's event logic, the jumps taken at
+//! those instants, and the rate integrated between them (no quadrature panel
+//! straddles a switch).
 
 use crate::error::{finite, positive, Error, Result};
-use crate::integrate::{solve, Integrator, Output, SolveOptions, DEFAULT_MAX_OUTPUT};
+use crate::integrate::{solve, EventSource, Integrator, Output, SolveOptions, DEFAULT_MAX_OUTPUT};
 use crate::system::FrictionSystem;
 
 /// Energy dissipated per contact over a time window.
@@ -23,7 +41,7 @@ use crate::system::FrictionSystem;
 /// ```
 /// use stickslip::analysis::dissipation::Dissipation;
 /// let d = Dissipation { start: 0.0, duration: 2.0, energy: vec![1.0, 3.0], min_rate: vec![0.0, 0.1],
-///                       input_work: 4.5, viscous: 0.5 };
+///                       switch_energy: vec![0.0, 0.5], input_work: 4.5, viscous: 0.5 };
 /// assert_eq!(d.mean_power(), [0.5, 1.5]);
 /// assert!(d.passive());
 /// ```
@@ -33,11 +51,17 @@ pub struct Dissipation {
     pub start: f64,
     /// Window length.
     pub duration: f64,
-    /// Energy dissipated in each contact over the window.
+    /// Energy dissipated in each contact over the window, the energy of its
+    /// mode switches ([`Self::switch_energy`]) included.
     pub energy: Vec<f64>,
     /// Smallest instantaneous dissipation rate met in each contact (negative:
     /// the contact returned energy — a non-passive law).
     pub min_rate: Vec<f64>,
+    /// The part of [`Self::energy`] dissipated in no time at mode switches:
+    /// the drop of the contact's stored energy `V_j(y₋) − V_j(y₊)` across each
+    /// switch (Jenkins breakaways, `(λ₋² − λ₊²)/(2 k_t)`); zero for a system
+    /// without modes.
+    pub switch_energy: Vec<f64>,
     /// Work of the excitation over the window.
     pub input_work: f64,
     /// Energy dissipated by viscous damping over the window.
@@ -57,18 +81,28 @@ impl Dissipation {
 }
 
 /// Integrates `sys` from `(t0, y0)` over `duration` and integrates the
-/// dissipation rate of every contact by composite Simpson quadrature on
-/// `samples` (even, ≥ 2) dense-output points.
+/// dissipation rate of every contact, the input power and the viscous power
+/// over `samples` (even, ≥ 2) equal intervals.
 ///
-/// Energy dissipated in no time at a mode switch is **not** included: only
-/// samples of the rate are integrated. A Jenkins breakaway drops the spring
-/// force from `N f_s` to `N g(u̇)` and dissipates `(λ₋² − λ₊²)/(2 k_t)` there
-/// (docs/model.md sec. 9); add it from the run's mode switches
-/// ([`SolveOptions::record_mode_switches`]) where it matters.
+/// * A system without modes ([`OdeSystem::guards`](crate::system::OdeSystem::guards) `= 0`): composite Simpson
+///   quadrature on the `samples + 1` dense-output points.
+/// * A hybrid system: the run records its mode switches
+///   ([`SolveOptions::record_mode_switches`]) and keeps its dense output; the
+///   intervals are split at the switches and each piece integrated by
+///   3-point Gauss–Legendre quadrature (order 6, no node on a switch, so no
+///   sample sees the wrong side of a jump). At each switch the drop of every
+///   contact's stored energy, `V_j(y₋) − V_j(y₊)` with `y₊` the switched
+///   state, is added to its energy ([`Dissipation::switch_energy`]): for a
+///   Jenkins breakaway `(λ₋² − λ₊²)/(2 k_t)` (the module docs). The
+///   minimum rate leaves out pieces shorter than 10⁻⁶ of an interval (a
+///   cascade of two switches a step apart, where the second contact's guard
+///   was pushed below zero by the first's switch; their energy counts).
 ///
 /// The grid and its states, `(samples + 1)·(dim + 1)` values, must stay
-/// within [`DEFAULT_MAX_OUTPUT`]; a longer window is split into several
-/// calls (energies add up).
+/// within [`DEFAULT_MAX_OUTPUT`] (for a hybrid system the kept dense output,
+/// 5 states per step, and the switch records as well, else
+/// [`Error::TooLarge`]); a longer window is split into several calls
+/// (energies add up).
 ///
 /// ```
 /// use std::f64::consts::PI;
@@ -123,6 +157,9 @@ where
             }
         })
         .collect();
+    if sys.guards() > 0 {
+        return hybrid_dissipation(sys, integrator, y0, &grid, duration);
+    }
     let traj = solve(
         sys,
         integrator,
@@ -157,6 +194,120 @@ where
         duration,
         energy,
         min_rate,
+        switch_energy: vec![0.0; nc],
+        input_work,
+        viscous,
+    })
+}
+
+/// Pieces between switches shorter than this fraction of a sample interval do
+/// not enter [`Dissipation::min_rate`] (a sample would land in them with that
+/// probability); their energy counts.
+const MIN_RATE_PIECE: f64 = 1e-6;
+
+/// Nodes (on `[−1, 1]`) and weights of 3-point Gauss–Legendre quadrature.
+const GAUSS3: [(f64, f64); 3] = [
+    (-0.774_596_669_241_483_4, 5.0 / 9.0),
+    (0.0, 8.0 / 9.0),
+    (0.774_596_669_241_483_4, 5.0 / 9.0),
+];
+
+/// [`dissipation`] of a hybrid system on `grid` (sorted, the window's ends
+/// first and last): the intervals split at the recorded mode switches, each
+/// piece by [`GAUSS3`] on the kept dense output (steps end at the switches,
+/// so every node lies inside one smooth step), the stored-energy drop of each
+/// switch added to the contacts' energies.
+fn hybrid_dissipation<S, I>(
+    sys: &S,
+    integrator: &mut I,
+    y0: &[f64],
+    grid: &[f64],
+    duration: f64,
+) -> Result<Dissipation>
+where
+    S: FrictionSystem,
+    I: Integrator<S> + ?Sized,
+{
+    let (t0, end) = (grid[0], grid[grid.len() - 1]);
+    let traj = solve(
+        sys,
+        integrator,
+        y0,
+        (t0, end),
+        &SolveOptions::new(Output::Final)
+            .record_mode_switches()
+            .keep_dense(),
+    )?;
+    let nc = sys.contacts();
+    let mut energy = vec![0.0; nc];
+    let mut switch_energy = vec![0.0; nc];
+    let mut min_rate = vec![f64::INFINITY; nc];
+    let (mut input_work, mut viscous) = (0.0, 0.0);
+    let mut y = vec![0.0; sys.dim()];
+    let mut after = vec![0.0; sys.dim()];
+    // pieces this short (two switches of a cascade, the second located at the
+    // step after the first: another contact's switch made the guard jump
+    // below zero) count in the energies but not in the minimum rate
+    let h_min = MIN_RATE_PIECE * (grid[1] - grid[0]);
+    let mut piece = |a: f64, b: f64, y: &mut [f64]| -> Result<()> {
+        if b <= a {
+            return Ok(());
+        }
+        let (mid, half) = (0.5 * (a + b), 0.5 * (b - a));
+        let seen = b - a >= h_min;
+        for &(x, w) in &GAUSS3 {
+            let t = mid + half * x;
+            traj.interpolate(t, y)?;
+            let w = w * half;
+            for j in 0..nc {
+                let p = sys.contact_dissipation(j, t, y);
+                energy[j] += w * p;
+                if seen {
+                    min_rate[j] = min_rate[j].min(p);
+                }
+            }
+            input_work += w * sys.input_power(t, y);
+            viscous += w * sys.viscous_power(y);
+        }
+        Ok(())
+    };
+    // the switches inside the window, in time order (the records hold the
+    // state before the switch)
+    let mut switches = traj
+        .events
+        .iter()
+        .filter(|e| e.t > t0 && e.t <= end)
+        .filter_map(|e| match e.source {
+            EventSource::Guard(k) => Some((e, k)),
+            EventSource::User(_) => None,
+        })
+        .peekable();
+    for ab in grid.windows(2) {
+        let (mut a, b) = (ab[0], ab[1]);
+        while let Some(&(e, k)) = switches.peek() {
+            if e.t > b {
+                break;
+            }
+            piece(a, e.t, &mut y)?;
+            after.copy_from_slice(&e.y);
+            sys.switch_mode(k, e.t, &mut after);
+            for (j, s) in switch_energy.iter_mut().enumerate() {
+                *s += sys.contact_energy(j, &e.y) - sys.contact_energy(j, &after);
+            }
+            a = e.t;
+            switches.next();
+        }
+        piece(a, b, &mut y)?;
+    }
+    for (e, s) in energy.iter_mut().zip(&switch_energy) {
+        *e += s;
+    }
+    Ok(Dissipation {
+        start: t0,
+        duration,
+        energy,
+        min_rate,
+        switch_energy,
         input_work,
         viscous,
     })

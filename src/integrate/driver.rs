@@ -401,6 +401,7 @@ impl Trajectory {
     /// output, [`Error::DimensionMismatch`] for a buffer of the wrong length,
     /// [`Error::OutsideStep`] for `t` outside the integrated span. At a mode
     /// switch (a jump of the discrete state entries) the step ending at `t` is used.
+    /// An entry constant over the step (a discrete mode) is returned exactly.
     pub fn interpolate(&self, t: f64, out: &mut [f64]) -> Result<()> {
         let Some(d) = &self.dense else {
             return Err(Error::Unsupported {
@@ -443,7 +444,14 @@ impl Trajectory {
             *wm = p;
         }
         for (i, o) in out.iter_mut().enumerate() {
-            *o = (0..DENSE_NODES).map(|m| w[m] * nodes[m * n + i]).sum();
+            let first = nodes[i];
+            // an entry constant over the step (a mode of a hybrid system) is
+            // returned exactly: the Lagrange weights sum to 1 only to rounding
+            *o = if (1..DENSE_NODES).all(|m| nodes[m * n + i] == first) {
+                first
+            } else {
+                (0..DENSE_NODES).map(|m| w[m] * nodes[m * n + i]).sum()
+            };
         }
         Ok(())
     }
