@@ -212,9 +212,9 @@ fn stribeck_jenkins_ring_dissipation_equals_the_contact_work_and_closes_the_ener
     let total: f64 = d.energy.iter().sum();
     let jumps: f64 = d.switch_energy.iter().sum();
     let mut worst: f64 = 0.0;
-    for j in 0..n {
-        let e_lambda = w_lambda[j] - (ring.contact_energy(j, yb) - ring.contact_energy(j, ya));
-        worst = worst.max((e_lambda - d.energy[j]).abs());
+    for (j, (w, e)) in w_lambda.iter().zip(&d.energy).enumerate() {
+        let e_lambda = w - (ring.contact_energy(j, yb) - ring.contact_energy(j, ya));
+        worst = worst.max((e_lambda - e).abs());
     }
     // the whole ring: W_in − W_visc − ΔE_mech − Σ ΔV_j = Σ E_j
     let stored = |y: &[f64]| {
