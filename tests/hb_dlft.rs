@@ -863,13 +863,19 @@ fn dlft_stribeck_solve_survey_over_frequency() {
                     assert!(matches!(f.error, Error::NoConvergence { .. }), "{f}");
                     assert_eq!(f.x.len(), hb.unknowns());
                     failures += 1;
-                    line += &format!(" {w:.1}: FAIL ({:.0e})", f.residual);
+                    line += &format!(
+                        " {w:.1}: FAIL ({:.0e}, {} it: {})",
+                        f.residual, f.iterations, f.error
+                    );
                 }
             }
         }
         println!("H = {h}:{line}");
     }
     println!("{failures} of 33 solves did not converge");
+    // measured: 0 of 33 with the drop homotopy of `solve` (before it, 5:
+    // H = 7 at Ω = 1.2; H = 15 at Ω = 1.2, 1.3, 1.4, 1.6)
+    assert_eq!(failures, 0);
 }
 
 /// Steady-state harmonics 1 and 3, `(Qc, Qs)` each, of the event-driven
@@ -910,17 +916,30 @@ fn stribeck_time_domain(w: f64) -> ((f64, f64), (f64, f64), f64) {
     )
 }
 
-#[test]
-fn dlft_stribeck_frequency_continuation_matches_standalone_solves_and_integration() {
-    // the forced response of the Stribeck oscillator (ẍ + 0.02 ẋ + x + λ =
-    // 0.1 sin Ωt, set-valued contact with static limit 0.05 and kinetic
-    // 0.03 in fast slip) traced in Ω from 0.6 across the resonance to 1.6:
-    // the corrector freezes the stick/slip set of the predictor and re-checks
-    // it at its root (`ContinuationProblem::check_piece`). Every point
-    // against a standalone `solve` at the same Ω from the linear guess, and
-    // the branch at Ω = 0.9 and 1.3 against the event-driven integration
+/// What [`stribeck_continuation`] measured on one branch.
+struct ContinuationCheck {
+    /// Points on the branch.
+    points: usize,
+    /// Points equal to the standalone solve at the same Ω to 1e-8 (relative, max norm).
+    same: usize,
+    /// Standalone solves (from the linear guess) that failed.
+    failed: usize,
+    /// Largest relative difference branch against standalone solve.
+    worst: f64,
+    /// Relative error of Q1 against the event-driven integration at Ω = 0.9 and 1.3.
+    errors: [f64; 2],
+}
+
+/// The forced response of the Stribeck oscillator (ẍ + 0.02 ẋ + x + λ =
+/// 0.1 sin Ωt, set-valued contact with static limit 0.05 and kinetic 0.03
+/// in fast slip) traced in Ω from 0.6 across the resonance to 1.6 at `h`
+/// harmonics: the corrector freezes the stick/slip set of the predictor and
+/// re-checks it at its root (`ContinuationProblem::check_piece`). Every
+/// point against a standalone `solve` at the same Ω from the linear guess,
+/// and the branch at Ω = 0.9 and 1.3 against the event-driven integration.
+/// Asserts that the branch reaches Ω = 1.6 and peaks in (0.8, 1.2).
+fn stribeck_continuation(h: usize, n_t: usize) -> ContinuationCheck {
     use stickslip::continuation::{ContinuationSettings, StopReason};
-    let (h, n_t) = (5, 128);
     let mut hb = stribeck_hb(h, n_t, 1.0);
     let w0 = 0.6;
     let x0 = hb.linear_guess(w0).unwrap();
@@ -931,7 +950,7 @@ fn dlft_stribeck_frequency_continuation_matches_standalone_solves_and_integratio
     let branch = hb.frequency_response(&x0, w0, &cs).unwrap();
     let last = branch.points.last().map_or(f64::NAN, |p| p.p);
     println!(
-        "{} points, stop {:?} at Ω = {last}",
+        "H = {h}: {} points, stop {:?} at Ω = {last}",
         branch.points.len(),
         branch.stop
     );
@@ -971,28 +990,17 @@ fn dlft_stribeck_frequency_continuation_matches_standalone_solves_and_integratio
     }
     println!(
         "peak |Q1| {:.5} at Ω = {:.4}; standalone solves: {failed} failed, worst relative \
-         difference {worst:.1e}",
-        peak.1, peak.0
+         difference {worst:.1e}; {same} of {} points equal to 1e-8",
+        peak.1,
+        peak.0,
+        branch.points.len()
     );
     // the branch crosses the resonance of the oscillator (between the
     // stuck-free linear resonance 1 and the frequencies around it)
     assert!(branch.points.first().unwrap().p <= 0.6 + 1e-12 && last >= 1.6 - 1e-12);
     assert!(peak.0 > 0.8 && peak.0 < 1.2, "{peak:?}");
-    println!("{same} of {} points equal to 1e-8", branch.points.len());
-    // measured (H = 5, N_t = 128): 63 points; 55 equal the standalone solve
-    // to 1e-8; 6 differ by up to 1.1e-2 (relative, max norm): there the two
-    // Newton paths end on different stick/slip sets that both pass the
-    // march's tests with the slip hysteresis at onset (the same freedom as
-    // the ε spread of `dlft_stribeck_converges_to_event_driven_integration`),
-    // 10x below the truncation error against integration measured below;
-    // the standalone Newton from the linear guess fails at 2 points
-    // (Ω = 1.357, 1.441: no decrease of the free residual), where the branch
-    // converged
-    assert!(same * 10 >= 8 * branch.points.len(), "{same}");
-    assert!(failed <= 2, "{failed}");
-    assert!(worst < 2e-2, "{worst:e}");
-    let mut truncation = f64::INFINITY;
-    for w in [0.9, 1.3] {
+    let mut errors = [0.0; 2];
+    for (k, w) in [0.9, 1.3].into_iter().enumerate() {
         // the branch at Ω = w: Newton at fixed Ω from the nearest point
         let near = branch
             .points
@@ -1005,12 +1013,98 @@ fn dlft_stribeck_frequency_continuation_matches_standalone_solves_and_integratio
         let err = (c1 - a).hypot(s1 - b) / c1.hypot(s1);
         println!("Ω = {w}: HB Q1 ({a:.6}, {b:.6}), time domain ({c1:.6}, {s1:.6}), relative {err:.2e}, drift {drift:.1e}");
         assert!(drift < 1e-8);
-        // measured: 1.16e-1 (Ω = 0.9), 2.02e-1 (Ω = 1.3), the H = 5
-        // truncation error (9.4e-2 at H = 7, Ω = 1.1)
-        assert!(err < 0.25, "{err:e}");
-        truncation = truncation.min(err);
+        errors[k] = err;
     }
+    ContinuationCheck {
+        points: branch.points.len(),
+        same,
+        failed,
+        worst,
+        errors,
+    }
+}
+
+#[test]
+fn dlft_stribeck_frequency_continuation_matches_standalone_solves_and_integration() {
+    let c = stribeck_continuation(5, 128);
+    // measured (H = 5, N_t = 128): 63 points; 57 equal the standalone solve
+    // to 1e-8; 6 differ by up to 1.1e-2 (relative, max norm): there the two
+    // Newton paths end on different stick/slip sets that both pass the
+    // march's tests with the slip hysteresis at onset (the same freedom as
+    // the ε spread of `dlft_stribeck_converges_to_event_driven_integration`),
+    // 10x below the truncation error against integration measured below;
+    // every standalone solve converges (2 failed, Ω = 1.357, 1.441, before
+    // the drop homotopy of `solve`)
+    assert!(c.same * 10 >= 8 * c.points, "{}", c.same);
+    assert!(c.failed <= 2, "{}", c.failed);
+    assert!(c.worst < 2e-2, "{:e}", c.worst);
+    // measured: 1.16e-1 (Ω = 0.9), 2.02e-1 (Ω = 1.3), the H = 5 truncation
+    // error (9.4e-2 at H = 7, Ω = 1.1)
+    assert!(c.errors.iter().all(|&e| e < 0.25), "{:?}", c.errors);
     // the branch and the standalone solves differ by less than a fifth of
     // the truncation error
-    assert!(worst < 0.2 * truncation, "{worst:e} against {truncation:e}");
+    let truncation = c.errors[0].min(c.errors[1]);
+    assert!(
+        c.worst < 0.2 * truncation,
+        "{:e} against {truncation:e}",
+        c.worst
+    );
+}
+
+#[test]
+fn dlft_stribeck_frequency_continuation_at_seven_harmonics() {
+    // the branch of the H = 5 test at H = 7 (N_t = 256), through the
+    // resonance; its error against the event-driven integration must be
+    // below the H = 5 errors (1.16e-1, 2.02e-1): the truncation error falls
+    let c = stribeck_continuation(7, 256);
+    // measured: 57 points to Ω = 1.6, 49 equal the standalone solve to 1e-8,
+    // worst 9.7e-3 (both sets pass the tests), no standalone solve fails;
+    // against integration 9.19e-2 (Ω = 0.9), 1.53e-1 (Ω = 1.3)
+    assert!(c.same * 10 >= 8 * c.points, "{}", c.same);
+    assert!(c.failed == 0, "{}", c.failed);
+    assert!(
+        c.errors[0] < 1.16e-1 && c.errors[1] < 2.02e-1,
+        "{:?}",
+        c.errors
+    );
+    let truncation = c.errors[0].min(c.errors[1]);
+    assert!(
+        c.worst < 0.2 * truncation,
+        "{:e} against {truncation:e}",
+        c.worst
+    );
+}
+
+#[test]
+fn dlft_stribeck_drop_homotopy_solutions_match_integration_for_two_penalties() {
+    // H = 15 (N_t = 1024) at Ω = 1.2 and 1.4, where Newton from the linear
+    // guess walks the stick/slip set without converging in 100 iterations
+    // and `solve` falls back to the drop homotopy (Coulomb at N f_s first,
+    // then the drop raised to the law's): the result is a solution of the
+    // exact problem (no parameter of the homotopy left in it), so it must
+    // (a) pass the set checks of `solve_stribeck` (residual 1e-10),
+    // (b) be independent of ε = 1, 10 within the truncation error and
+    // (c) match the event-driven steady state within the H = 15 truncation
+    // error (4.9e-2 at Ω = 1.1, `dlft_stribeck_converges_to_event_driven_integration`)
+    for w in [1.2, 1.4] {
+        let mut q = Vec::new();
+        for eps in [1.0, 10.0] {
+            let mut hb = stribeck_hb(15, 1024, eps);
+            let x0 = hb.linear_guess(w).unwrap();
+            let (x, _, it) = solve_stribeck(&mut hb, &x0, w);
+            q.push((hb.harmonic(&x, 0, 1), it));
+        }
+        let ((c1, s1), _, drift) = stribeck_time_domain(w);
+        assert!(drift < 1e-8);
+        let scale = c1.hypot(s1);
+        let err = |(a, b): (f64, f64)| (a - c1).hypot(b - s1) / scale;
+        let (e1, e10) = (err(q[0].0), err(q[1].0));
+        let spread = (q[0].0 .0 - q[1].0 .0).hypot(q[0].0 .1 - q[1].0 .1) / scale;
+        println!(
+            "Ω = {w}: iterations {} / {} (ε = 1 / 10); Q1 error {e1:.2e} / {e10:.2e}, ε spread {spread:.2e}",
+            q[0].1, q[1].1
+        );
+        assert!(e1 < 0.1 && e10 < 0.1, "{e1:e} {e10:e}");
+        assert!(spread < e1.max(e10), "{spread:e}");
+    }
 }

@@ -161,6 +161,10 @@ fn is_coulomb<L: FrictionLaw + ?Sized>(law: &L) -> bool {
 /// [`HarmonicBalance::solve`] freezes in turn before it gives up.
 const MAX_SET_FREEZES: usize = 64;
 
+/// Stages (solves at one drop fraction `θ`) of the drop homotopy of
+/// [`HarmonicBalance::solve`] before it gives up.
+const MAX_DROP_STAGES: usize = 32;
+
 /// Outcome of [`HarmonicBalance::dlft_check_set`] at a root of a frozen
 /// active set.
 enum SetCheck {
@@ -689,6 +693,10 @@ pub struct HarmonicBalance<L, E> {
     dlft_next: Vec<Vec<i8>>,
     /// The sets a continuation step has frozen (`ContinuationProblem::check_piece`).
     dlft_tried: Vec<Vec<Vec<i8>>>,
+    /// Fraction `θ` of the Stribeck drop in the kinetic force of DLFT
+    /// contacts, `λ_θ = θ σ N g(u̇) + (1 − θ) σ N f_s`: 1 (the law) except
+    /// during the drop homotopy of [`Self::solve`].
+    dlft_drop: f64,
     /// Sensitivity of the residual to a second parameter (forcing or load
     /// factor) while a [`ParameterProblem`] evaluates its Jacobian with
     /// DLFT contacts (full-ring rows; empty without DLFT).
@@ -1121,6 +1129,7 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
             dlft_next: dlft_sets.clone(),
             dlft_sets,
             dlft_tried: Vec::new(),
+            dlft_drop: 1.0,
             dlft_frozen: false,
             dlft_q: if has_dlft {
                 vec![0.0; n * m]
@@ -1418,10 +1427,13 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
                 normal,
                 kinetic,
             } => {
-                if *kinetic {
+                // θ = 0 of the drop homotopy of `solve`: Coulomb at the static limit
+                if *kinetic && self.dlft_drop > 0.0 {
                     // stick below the static limit, slip at the kinetic force
                     let law = self.system.contact_elements()[*contact].law();
                     let normal = normal * self.load_scale;
+                    let limit = f_s * self.load_scale;
+                    let theta = self.dlft_drop;
                     let frozen = if self.dlft_frozen {
                         Some(&self.dlft_sets[e][..])
                     } else {
@@ -1434,7 +1446,16 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
                         frozen,
                         |v, d| {
                             let (g, dg) = law.slip_coefficient(v, d);
-                            (normal * g, normal * dg)
+                            if theta == 1.0 {
+                                (normal * g, normal * dg)
+                            } else {
+                                // the drop homotopy of `solve`: a fraction θ
+                                // of the drop below the static limit
+                                (
+                                    theta * normal * g + (1.0 - theta) * d * limit,
+                                    theta * normal * dg,
+                                )
+                            }
                         },
                     )?;
                     if self.dlft_frozen {
@@ -1641,7 +1662,8 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
         let n = self.n;
         let m = self.layout.len();
         let eps = self.dlft_penalty;
-        let kinetic = matches!(self.elements[e].source, Source::Dlft { kinetic: true, .. });
+        let kinetic = matches!(self.elements[e].source, Source::Dlft { kinetic: true, .. })
+            && self.dlft_drop > 0.0;
         if kinetic {
             // the slip velocity is that of the contact's own motion U = wᵀX
             self.project(e, x);
@@ -2426,7 +2448,91 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
     ) -> std::result::Result<HbSolution, HbFailure> {
         let out = self.solve_newton(x0, omega, settings);
         self.dlft_frozen = false;
-        out
+        let kinetic = self.dlft_sets.iter().any(|s| !s.is_empty());
+        match out {
+            Err(failure) if kinetic && matches!(failure.error, Error::NoConvergence { .. }) => {
+                let out = self.solve_drop_homotopy(x0, &failure.x, omega, settings);
+                self.dlft_drop = 1.0;
+                self.dlft_frozen = false;
+                // the direct attempt's failure if the homotopy fails too; the
+                // iterations of both counted
+                match out {
+                    Some(mut sol) => {
+                        sol.iterations += failure.iterations;
+                        Ok(sol)
+                    }
+                    None => Err(failure),
+                }
+            }
+            out => out,
+        }
+    }
+
+    /// The drop homotopy of [`Self::solve`] for DLFT contacts with a
+    /// Stribeck drop: the kinetic force is `λ_θ = θ σ N g(u̇) + (1 − θ) σ N
+    /// f_s`, solved first at `θ = 0` (a Coulomb contact at the static limit:
+    /// no force jump at breakaway) from `x0` or, if that fails, from `last`
+    /// (the direct attempt's last iterate), then at `θ` raised by steps
+    /// `Δθ` (first 1/4, halved on a failed stage down to 1/64, doubled after
+    /// two stages that converged, at most [`MAX_DROP_STAGES`] stages), each
+    /// from the previous stage's solution, to `θ = 1`, the law. Each stage
+    /// has the iteration budget of `settings`; the solution's iterations and
+    /// Jacobians are the sums over the stages. `None` if a stage fails at the
+    /// smallest step or the stages are used up.
+    fn solve_drop_homotopy(
+        &mut self,
+        x0: &[f64],
+        last: &[f64],
+        omega: f64,
+        settings: &NewtonSettings,
+    ) -> Option<HbSolution> {
+        let (mut theta, mut step, mut good) = (0.0_f64, 0.25_f64, 0);
+        let mut restarted = false;
+        let (mut iterations, mut jacobians) = (0, 0);
+        let mut x = x0.to_vec();
+        let mut first = true;
+        for _ in 0..MAX_DROP_STAGES {
+            let target = if first { 0.0 } else { (theta + step).min(1.0) };
+            self.dlft_drop = target;
+            let out = self.solve_newton(&x, omega, settings);
+            self.dlft_frozen = false;
+            match out {
+                Ok(sol) => {
+                    iterations += sol.iterations;
+                    jacobians += sol.jacobians;
+                    if target == 1.0 {
+                        return Some(HbSolution {
+                            iterations,
+                            jacobians,
+                            ..sol
+                        });
+                    }
+                    x = sol.x;
+                    theta = target;
+                    first = false;
+                    good += 1;
+                    if good >= 2 {
+                        step = (2.0 * step).min(0.5);
+                        good = 0;
+                    }
+                }
+                Err(f) => {
+                    iterations += f.iterations;
+                    if first && !restarted {
+                        // the Coulomb stage again, from the direct attempt's last iterate
+                        restarted = true;
+                        x = last.to_vec();
+                        continue;
+                    }
+                    if first || step <= 1.0 / 64.0 {
+                        return None;
+                    }
+                    step *= 0.5;
+                    good = 0;
+                }
+            }
+        }
+        None
     }
 
     /// The Newton iteration of [`Self::solve`], with the active-set freeze
@@ -2440,8 +2546,9 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
     ) -> std::result::Result<HbSolution, HbFailure> {
         let nu = self.unknowns();
         // DLFT with a Stribeck drop: the active set of the last iterate, the
-        // frozen one and those already tried
-        let kinetic = self.dlft_sets.iter().any(|s| !s.is_empty());
+        // frozen one and those already tried (none at θ = 0 of the drop
+        // homotopy: a Coulomb contact)
+        let kinetic = self.dlft_sets.iter().any(|s| !s.is_empty()) && self.dlft_drop > 0.0;
         let mut previous: Vec<Vec<i8>> = Vec::new();
         let mut tried: Vec<Vec<Vec<i8>>> = Vec::new();
         self.dlft_frozen = false;
