@@ -2432,6 +2432,19 @@ impl<L: FrictionLaw, E: Excitation> HarmonicBalance<L, E> {
     /// no decrease on a frozen set, the set the free march takes at the
     /// iterate is frozen instead when it is new (`docs/frequency-domain.md`).
     ///
+    /// If that Newton iteration ends in [`Error::NoConvergence`], a **drop
+    /// homotopy** follows: the kinetic force is replaced by
+    /// `θ σ N g(u̇) + (1 − θ) σ N f_s`, solved at `θ = 0` (Coulomb at the
+    /// static limit, whose DLFT residual has no jump; from `x0`, else from
+    /// the failed attempt's last iterate), then with `θ` raised by steps
+    /// (1/4 first, halved on a failed stage down to 1/64, at most 32
+    /// stages) to `θ = 1`, each stage from the last one's solution with the
+    /// budget of `settings`. Only the `θ = 1` solution is returned, a root
+    /// of the law's own residual with the set checks above; its
+    /// [`HbSolution::iterations`] count both attempts, its
+    /// [`HbSolution::jacobians`] those of the homotopy. If the homotopy
+    /// fails too, the direct attempt's failure is returned.
+    ///
     /// Errors ([`HbFailure`], with the last iterate `X`, its residual norm, the
     /// iterations and the residual history; `?` turns it into its
     /// [`HbFailure::error`]): [`Error::NoConvergence`] when the budget is used
