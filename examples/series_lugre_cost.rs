@@ -21,7 +21,12 @@
 //! `T = 2π/ω` the accepted and rejected steps, the smallest and median
 //! accepted step, the wall time and, at the step ends, the largest bristle
 //! velocity (node → next blade), blade-pair velocity and bristle load
-//! `σ0|z|/f_s` (1 at breakaway) over the contacts, and a JSON summary. `--nd`, `--ratio`
+//! `σ0|z|/f_s` (1 at breakaway) over the contacts, the zero crossings of
+//! the bristle velocities between step ends (the kinks of `|u̇|` in the
+//! LuGre law), the largest bristle rate `σ0|u̇|/g(u̇)`, and the contact
+//! samples at the step ends with a negative dissipation rate `D < −10⁻¹²`
+//! (the smallest, its `|u̇|` and bristle load `σ0 z sign(u̇)/f_s`; the
+//! non-passive band of the law is derived in docs/model.md), and a JSON summary. `--nd`, `--ratio`
 //! (default 1-ND case (c), 0.56), `--rtol`, `--atol` (the study's 10⁻⁷,
 //! 10⁻⁹) and `--node-mass` select the case and the tolerances, so that the
 //! steps per period of the tolerances and of the node mass can be compared:
@@ -35,7 +40,7 @@ use std::time::Instant;
 
 use stickslip::integrate::{LinearSolver, Rodas5p};
 use stickslip::prelude::*;
-use stickslip::presets::{self, SERIES_NODE_MASS};
+use stickslip::presets::{self, DISK_LOAD as DISK_LOAD_N, SERIES_NODE_MASS};
 
 fn median(v: &mut [f64]) -> f64 {
     v.sort_by(f64::total_cmp);
@@ -186,19 +191,76 @@ fn per_period_cost(p: &Probe, t_end: f64) -> Result<(), String> {
     // largest blade-pair velocity ẋ_{j+1} − ẋ_j and the largest bristle load
     // σ0|z_j|/f_s (1: breakaway), at the step ends
     let n = sys.contacts();
-    let f_s = presets::stribeck().map_err(err)?.f_s();
+    let stribeck = presets::stribeck().map_err(err)?;
+    let f_s = stribeck.f_s();
     let mut peaks = [0.0f64; 3];
+    // per period: zero crossings of the bristle velocities u̇_j between
+    // consecutive step ends (the kinks of |u̇| in the LuGre law), the largest
+    // bristle rate σ0|u̇|/g(u̇) (the stiff eigenvalue of ż), and the step ends
+    // with a negative dissipation sample D_j < −10⁻¹², with the smallest D and
+    // its |u̇| and bristle load σ0 z sign(u̇)/f_s
+    let mut prev_v: Vec<f64> = vec![0.0; n];
+    let mut h_kink: Vec<f64> = Vec::new();
+    // h·N|g'|/m_n of the steps ending with a slipping contact; h of the others
+    let (mut h_growth, mut h_quiet): (Vec<f64>, Vec<f64>) = (Vec::new(), Vec::new());
+    let (mut kinks, mut total_kinks, mut rate) = (0usize, 0usize, 0.0f64);
+    let (mut negatives, mut total_negatives) = (0usize, 0usize);
+    // negative samples below the law's closed-form bound N D_min(u̇) (none if
+    // they are the law's own non-passivity, docs/model.md)
+    let mut below_bound = 0usize;
+    let mut worst = (0.0f64, 0.0f64, 0.0f64);
+    let mut overall_worst = (0.0f64, 0.0f64, 0.0f64);
     while rodas.t() < t_end {
         rodas.step(&sys).map_err(err)?;
         h.push(rodas.t() - rodas.t_prev());
         let y = rodas.state();
+        let t = rodas.t();
+        let mut crossed = false;
+        let mut growth = 0.0f64;
         for j in 0..n {
             let (b, c) = (2 * j, 2 * ((j + 1) % n));
             let pair = y[sys.velocity_index(c)] - y[sys.velocity_index(b)];
             let z = sys.contact_state_index(j).map_or(0.0, |k| y[k]);
-            peaks[0] = peaks[0].max(sys.relative_velocity(j, y).abs());
+            let v = sys.relative_velocity(j, y);
+            peaks[0] = peaks[0].max(v.abs());
             peaks[1] = peaks[1].max(pair.abs());
             peaks[2] = peaks[2].max(presets::OSCILLATOR_SIGMA0 * z.abs() / f_s);
+            if v * prev_v[j] < 0.0 {
+                kinks += 1;
+                crossed = true;
+            }
+            prev_v[j] = v;
+            rate = rate.max(presets::OSCILLATOR_SIGMA0 * v.abs() / stribeck.value(v));
+            // growth rate N|g'(u̇)|/m_n of the sliding node on the falling
+            // Stribeck branch (negative damping), only where the contact slips
+            let slip = sys.slip_velocity(j, t, y).abs();
+            if slip > 1e-3 {
+                let (_, dg) = stribeck.value_and_slope(v);
+                growth = growth.max(DISK_LOAD_N * dg.abs() / p.node_mass);
+            }
+            let d = sys.contact_dissipation(j, t, y);
+            if d < -1e-12 {
+                negatives += 1;
+                if d < DISK_LOAD_N * worst_dissipation(v) - 1e-12 {
+                    below_bound += 1;
+                }
+                let load = presets::OSCILLATOR_SIGMA0 * z * v.signum() / f_s;
+                if d < worst.0 {
+                    worst = (d, v.abs(), load);
+                }
+                if d < overall_worst.0 {
+                    overall_worst = (d, v.abs(), load);
+                }
+            }
+        }
+        // accepted steps across which some bristle velocity changed sign
+        if crossed {
+            h_kink.push(rodas.t() - rodas.t_prev());
+        }
+        if growth > 0.0 {
+            h_growth.push((rodas.t() - rodas.t_prev()) * growth);
+        } else {
+            h_quiet.push(rodas.t() - rodas.t_prev());
         }
         if rodas.t() >= (k as f64 * period).min(t_end) {
             let (s, w) = (rodas.stats(), start.elapsed().as_secs_f64());
@@ -216,6 +278,33 @@ fn per_period_cost(p: &Probe, t_end: f64) -> Result<(), String> {
                 peaks[1],
                 peaks[2]
             );
+            let kink_steps = h_kink.len();
+            let hk = if kink_steps > 0 {
+                median(&mut h_kink)
+            } else {
+                f64::NAN
+            };
+            let (ng, nq) = (h_growth.len(), h_quiet.len());
+            let med = |v: &mut Vec<f64>| if v.is_empty() { f64::NAN } else { median(v) };
+            eprintln!(
+                "               steps ending with a slipping contact {ng} (median h·N|g'|/m_n \
+                 {:.3}), with none {nq} (median h {:.2e})",
+                med(&mut h_growth),
+                med(&mut h_quiet)
+            );
+            h_growth.clear();
+            h_quiet.clear();
+            eprintln!(
+                "               steps across a crossing {kink_steps} (median h {hk:.2e}); \
+                 kinks (u̇ = 0 crossings) {kinks}, max σ0|u̇|/g {rate:.2e}, \
+                 D < 0 at {negatives} contact samples (min D {:.3e} at |u̇| {:.3e}, \
+                 σ0 z sign(u̇)/f_s {:.4})",
+                worst.0, worst.1, worst.2
+            );
+            total_kinks += kinks;
+            total_negatives += negatives;
+            (kinks, negatives, rate, worst) = (0, 0, 0.0, (0.0, 0.0, 0.0));
+            h_kink.clear();
             peaks = [0.0; 3];
             per.push(s.accepted - last.0.accepted);
             h.clear();
@@ -229,7 +318,10 @@ fn per_period_cost(p: &Probe, t_end: f64) -> Result<(), String> {
     println!(
         "{{\"nd\": {}, \"ratio\": {}, \"rtol\": {:e}, \"atol\": {:e}, \"node_mass\": {:e}, \
          \"t_end\": {t_end}, \"period\": {period:.6}, \"accepted\": {}, \"rejected\": {}, \
-         \"steps_per_period_last10_median\": {}, \"wall_s\": {secs:.2}, \"us_per_step\": {:.1}}}",
+         \"steps_per_period_last10_median\": {}, \"wall_s\": {secs:.2}, \"us_per_step\": {:.1}, \
+         \"kinks\": {total_kinks}, \"negative_samples\": {total_negatives}, \
+         \"min_dissipation\": {:.3e}, \"at_speed\": {:.3e}, \"at_load\": {:.4}, \
+         \"negatives_below_bound\": {below_bound}}}",
         p.nd,
         p.ratio,
         p.rtol,
@@ -242,9 +334,24 @@ fn per_period_cost(p: &Probe, t_end: f64) -> Result<(), String> {
         } else {
             median(&mut tail)
         },
-        1e6 * secs / s.accepted.max(1) as f64
+        1e6 * secs / s.accepted.max(1) as f64,
+        overall_worst.0,
+        overall_worst.1,
+        overall_worst.2
     );
     Ok(())
+}
+
+/// The smallest dissipation rate per unit load of `presets::oscillator_law`
+/// at contact velocity `v` over the reachable bristle states `|σ0 z| ≤ f_s`
+/// (docs/model.md, "LuGre passivity"): `D = a²|v|/g + σ1(v) v (v − a|v|/g)`
+/// with `a = σ0 z`, smallest at `a = σ1(v) v/2` clamped to `[−f_s, f_s]`.
+fn worst_dissipation(v: f64) -> f64 {
+    let g = presets::F_D
+        + (presets::F_S - presets::F_D) * (-(v.abs() / presets::V_S).powf(presets::ALPHA)).exp();
+    let s1 = presets::OSCILLATOR_SIGMA0.sqrt() * (-(v / presets::V_S).powi(2)).exp();
+    let a = (0.5 * s1 * v).clamp(-presets::F_S, presets::F_S);
+    a * a * v.abs() / g + s1 * v * (v - a * v.abs() / g)
 }
 
 fn main() -> ExitCode {

@@ -174,3 +174,216 @@ fn sliding_series_element_transmits_the_kinetic_force() {
         assert!((sys.relative_velocity(0, y) - v0).abs() < 1e-6);
     }
 }
+
+/// `g(v)` of eq. 2 and `σ1(v) = σ1 exp(−(v/v_d)²)` of the oscillator law
+/// (`presets::oscillator_law`: σ1 = √σ0, `v_d = v_S`), written out here.
+fn stribeck_g(v: f64) -> f64 {
+    presets::F_D
+        + (presets::F_S - presets::F_D) * (-(v.abs() / presets::V_S).powf(presets::ALPHA)).exp()
+}
+fn micro_damping(v: f64) -> f64 {
+    OSCILLATOR_SIGMA0.sqrt() * (-(v / presets::V_S).powi(2)).exp()
+}
+
+/// Smallest dissipation rate per unit load of the oscillator law at speed
+/// `v` over the invariant set `|σ0 z| ≤ f_s` (docs/model.md, "LuGre
+/// passivity"): with `a = σ0 z`, `D = a²|v|/g + σ1(v) v (v − a|v|/g)` is a
+/// parabola in `a` with vertex `a* = σ1(v) v/2`, so the minimum is at `a*`
+/// clamped to `[−f_s, f_s]`. Where `D` can be negative the vertex lies
+/// beyond `f_s` (checked in the test) and the minimum is at `a = f_s sign v`:
+/// `D_min = |v| (f_s²/g − σ1(v) |v| (f_s/g − 1))`.
+fn worst_dissipation(v: f64) -> f64 {
+    let (g, fs, s1) = (stribeck_g(v), presets::F_S, micro_damping(v));
+    let a = (0.5 * s1 * v).clamp(-fs, fs);
+    a * a * v.abs() / g + s1 * v * (v - a * v.abs() / g)
+}
+
+/// The band of speeds `(v1, v2)` where [`worst_dissipation`] is negative, by
+/// bisection on the closed form (one sign change each side of 0.1).
+fn non_passive_band() -> (f64, f64) {
+    let root = |mut lo: f64, mut hi: f64| {
+        let s = worst_dissipation(lo).signum();
+        for _ in 0..100 {
+            let mid = 0.5 * (lo + hi);
+            if worst_dissipation(mid).signum() == s {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        0.5 * (lo + hi)
+    };
+    (root(0.01, 0.1), root(0.1, 0.4))
+}
+
+#[test]
+fn oscillator_lugre_dissipation_is_slip_plus_micro_damping_and_negative_only_in_a_band() {
+    // D = f v − σ0 z ż (FrictionLaw::dissipation_rate) against the split
+    //   D = σ0 z (v − ż)  +  σ1(v) ż v,   σ0 z (v − ż) = σ0² z² |v|/g ≥ 0,
+    // the first the power of the bristle force on the slip velocity (never
+    // negative), the second the micro-damping force σ1 ż on the contact
+    // velocity v = ż + (v − ż), which has no sign
+    use stickslip::friction::{ContactState, FrictionLaw};
+    let law = presets::oscillator_law().unwrap();
+    let fs = presets::F_S;
+    let (v1, v2) = non_passive_band();
+    // the band of the closed form (per unit load)
+    assert!(
+        (v1 - 0.0684).abs() < 5e-4 && (v2 - 0.1434).abs() < 5e-4,
+        "band ({v1}, {v2})"
+    );
+    for iv in -400..=400 {
+        let v = 0.5 * f64::from(iv) / 400.0;
+        let mut min_d = f64::INFINITY;
+        for ia in -200..=200 {
+            let a = fs * f64::from(ia) / 200.0;
+            let z = a / OSCILLATOR_SIGMA0;
+            let d = law.dissipation_rate(&ContactState::sliding(v).with_z(z));
+            let g = stribeck_g(v);
+            let zdot = v - a * v.abs() / g;
+            let slip = a * a * v.abs() / g;
+            let split = slip + micro_damping(v) * zdot * v;
+            assert!(
+                (d - split).abs() <= 1e-12 * (1.0 + slip.abs() + split.abs()),
+                "v = {v}, σ0 z = {a}: {d} vs {split}"
+            );
+            assert!(slip >= 0.0);
+            min_d = min_d.min(d);
+        }
+        // the minimum over the invariant set is the closed form at a = f_s
+        let worst = worst_dissipation(v.abs());
+        assert!(min_d >= worst - 1e-12, "v = {v}: {min_d} < {worst}");
+        let edge = (v.abs() - v1).abs().min((v.abs() - v2).abs());
+        if edge > 1e-3 {
+            let inside = v.abs() > v1 && v.abs() < v2;
+            assert_eq!(
+                min_d < -1e-12,
+                inside,
+                "v = {v}: min D = {min_d}, band ({v1}, {v2})"
+            );
+            if inside {
+                // the vertex beyond the bristle bound: the minimum at σ0 z = f_s sign v
+                assert!(0.5 * micro_damping(v) * v.abs() > fs, "v = {v}");
+                let g = stribeck_g(v);
+                let at_bound =
+                    v.abs() * (fs * fs / g - micro_damping(v) * v.abs() * (fs / g - 1.0));
+                assert!(
+                    (worst - at_bound).abs() < 1e-12,
+                    "v = {v}: {worst} vs {at_bound}"
+                );
+                assert!((min_d - worst).abs() < 1e-12, "v = {v}: {min_d} vs {worst}");
+            }
+        }
+    }
+    // the worst case of the law: D ≈ −0.0234 (per unit load) near |v| = 0.11
+    let w = (1..1000)
+        .map(|k| worst_dissipation(0.5 * f64::from(k) / 1000.0))
+        .fold(f64::INFINITY, f64::min);
+    assert!((w + 0.0234).abs() < 1e-3, "{w}");
+}
+
+#[test]
+fn series_node_breakaway_returns_bristle_energy_inside_the_band() {
+    // The node of form (iv) (mass m_n on the spring k_s, lightly damped) on
+    // a belt at v0 with the oscillator law: stick, load to f_s, breakaway.
+    // At breakaway the light node lets v_rel = v0 − ṡ jump through the band
+    // of the test above while the bristles still hold σ0 z ≈ f_s, so D < 0
+    // there: the LuGre law (σ1 = √σ0 fading at v_d = v_S) returns energy.
+    // Oracles: (i) every sample lies in the invariant set |σ0 z| ≤ f_s; (ii)
+    // every negative sample has |v_rel| in the closed-form band and D above
+    // the closed-form bound N D_min(|v_rel|) — so the negatives are the law's,
+    // not overshoot of the integration or interpolation out of the
+    // reachable set; (iii) the energy balance of the belt's work against
+    // node energy, bristle energy, viscous loss and ∫D, so the negative D is
+    // energy really returned, not a sampling artefact (the balance closes to
+    // less than a tenth of the returned energy); (iv) the energy returned is
+    // a small part of what the contact dissipates.
+    let ks = presets::series_spring(DISK_LOAD).unwrap();
+    let mn = presets::SERIES_NODE_MASS;
+    let v0 = 0.1;
+    let n0 = DISK_LOAD;
+    let c = Contact::grounded(0, n0, presets::oscillator_law().unwrap())
+        .unwrap()
+        .with_surface_velocity(v0)
+        .unwrap();
+    let damping = 2.0 * 0.02 * (ks * mn).sqrt();
+    let m = Matrices::diagonal(&[mn], &[damping], &[ks]).unwrap();
+    let sys = MechanicalSystem::new(m, vec![c], Zero).unwrap();
+    let (t_end, samples) = (8.0, 1_600_000usize);
+    let grid: Vec<f64> = (0..=samples)
+        .map(|k| t_end * k as f64 / samples as f64)
+        .collect();
+    let tr = solve(
+        &sys,
+        &mut Rodas5p::new(Tolerances::new(1e-10, 1e-12).unwrap()),
+        &vec![0.0; sys.dim()],
+        (0.0, t_end),
+        &SolveOptions::new(Output::Grid(grid)),
+    )
+    .unwrap();
+    let (xi, vi) = (sys.position_index(0), sys.velocity_index(0));
+    let zi = sys.contact_state_index(0).unwrap();
+    let (v1, v2) = non_passive_band();
+    let fs = presets::F_S;
+    let (mut negatives, mut worst) = (0usize, 0.0f64);
+    let mut series: Vec<(f64, f64, f64, f64)> = Vec::new(); // t, λ v0, D, c ṡ²
+    for (t, y) in tr.iter() {
+        let a = OSCILLATOR_SIGMA0 * y[zi];
+        assert!(a.abs() <= fs * (1.0 + 1e-9), "t = {t}: σ0 z = {a}");
+        let v = sys.relative_velocity(0, y);
+        let d = sys.contact_dissipation(0, t, y);
+        if d < -1e-12 {
+            negatives += 1;
+            worst = worst.min(d);
+            assert!(
+                v.abs() > v1 && v.abs() < v2,
+                "t = {t}: D = {d} at |v_rel| = {} outside ({v1}, {v2})",
+                v.abs()
+            );
+            assert!(
+                d >= n0 * worst_dissipation(v.abs()) - 1e-12,
+                "t = {t}: D = {d} below the bound"
+            );
+        }
+        let lam = sys.contact_force(0, t, y);
+        series.push((t, lam * v0, d, damping * y[vi] * y[vi]));
+    }
+    assert!(negatives > 0, "no breakaway with D < 0");
+    // Simpson on the uniform grid (h = 5·10⁻⁶, an even number of intervals)
+    let integral = |f: &dyn Fn(&(f64, f64, f64, f64)) -> f64| -> f64 {
+        let h = t_end / samples as f64;
+        (0..samples / 2)
+            .map(|k| {
+                let (a, b, c) = (&series[2 * k], &series[2 * k + 1], &series[2 * k + 2]);
+                h / 3.0 * (f(a) + 4.0 * f(b) + f(c))
+            })
+            .sum()
+    };
+    let work = integral(&|s| s.1);
+    let dissipated = integral(&|s| s.2);
+    let viscous = integral(&|s| s.3);
+    let y1 = tr.last_state().unwrap();
+    let stored =
+        0.5 * mn * y1[vi] * y1[vi] + 0.5 * ks * y1[xi] * y1[xi] + sys.contact_energy(0, y1);
+    let balance = work - stored - viscous - dissipated;
+    // the energy returned at the breakaways (D < 0), a small part of ∫D
+    let returned: f64 = integral(&|s| s.2.min(0.0));
+    // the balance closes to 10⁻⁶ of the work and to a tenth of the returned
+    // energy (on a 4× coarser grid the Simpson error of the breakaway
+    // transients, ~10⁻⁴ long, is 3·10⁻⁶, a third of it)
+    assert!(
+        balance.abs() < 1e-6 * work && balance.abs() < 0.1 * -returned,
+        "work {work}, stored {stored}, viscous {viscous}, ∫D {dissipated}, returned \
+         {returned}: {balance}"
+    );
+    assert!(
+        dissipated > 0.0 && -returned < 0.1 * dissipated,
+        "∫D = {dissipated}, returned {returned}"
+    );
+    eprintln!(
+        "breakaway: {negatives} samples with D < 0, min D = {worst:.4e} (bound N D_min ≥ {:.4e}), \
+         returned {:.3e} of ∫D = {dissipated:.4e}, balance {balance:.3e}, band ({v1:.4}, {v2:.4})",
+        n0 * -0.0234,
+        -returned
+    );
+}
