@@ -217,7 +217,7 @@ fn per_period_cost(p: &Probe, t_end: f64) -> Result<(), String> {
         let t = rodas.t();
         let mut crossed = false;
         let mut growth = 0.0f64;
-        for j in 0..n {
+        for (j, prev) in prev_v.iter_mut().enumerate() {
             let (b, c) = (2 * j, 2 * ((j + 1) % n));
             let pair = y[sys.velocity_index(c)] - y[sys.velocity_index(b)];
             let z = sys.contact_state_index(j).map_or(0.0, |k| y[k]);
@@ -225,11 +225,11 @@ fn per_period_cost(p: &Probe, t_end: f64) -> Result<(), String> {
             peaks[0] = peaks[0].max(v.abs());
             peaks[1] = peaks[1].max(pair.abs());
             peaks[2] = peaks[2].max(presets::OSCILLATOR_SIGMA0 * z.abs() / f_s);
-            if v * prev_v[j] < 0.0 {
+            if v * *prev < 0.0 {
                 kinks += 1;
                 crossed = true;
             }
-            prev_v[j] = v;
+            *prev = v;
             rate = rate.max(presets::OSCILLATOR_SIGMA0 * v.abs() / stribeck.value(v));
             // growth rate N|g'(u̇)|/m_n of the sliding node on the falling
             // Stribeck branch (negative damping), only where the contact slips

@@ -326,7 +326,8 @@ fn series_node_breakaway_returns_bristle_energy_inside_the_band() {
     let (v1, v2) = non_passive_band();
     let fs = presets::F_S;
     let (mut negatives, mut worst) = (0usize, 0.0f64);
-    let mut series: Vec<(f64, f64, f64, f64)> = Vec::new(); // t, λ v0, D, c ṡ²
+    // per sample: belt power λ v0, contact dissipation D, viscous loss c ṡ²
+    let mut series: Vec<[f64; 3]> = Vec::new();
     for (t, y) in tr.iter() {
         let a = OSCILLATOR_SIGMA0 * y[zi];
         assert!(a.abs() <= fs * (1.0 + 1e-9), "t = {t}: σ0 z = {a}");
@@ -346,11 +347,11 @@ fn series_node_breakaway_returns_bristle_energy_inside_the_band() {
             );
         }
         let lam = sys.contact_force(0, t, y);
-        series.push((t, lam * v0, d, damping * y[vi] * y[vi]));
+        series.push([lam * v0, d, damping * y[vi] * y[vi]]);
     }
     assert!(negatives > 0, "no breakaway with D < 0");
     // Simpson on the uniform grid (h = 5·10⁻⁶, an even number of intervals)
-    let integral = |f: &dyn Fn(&(f64, f64, f64, f64)) -> f64| -> f64 {
+    let integral = |f: &dyn Fn(&[f64; 3]) -> f64| -> f64 {
         let h = t_end / samples as f64;
         (0..samples / 2)
             .map(|k| {
@@ -359,15 +360,15 @@ fn series_node_breakaway_returns_bristle_energy_inside_the_band() {
             })
             .sum()
     };
-    let work = integral(&|s| s.1);
-    let dissipated = integral(&|s| s.2);
-    let viscous = integral(&|s| s.3);
+    let work = integral(&|s| s[0]);
+    let dissipated = integral(&|s| s[1]);
+    let viscous = integral(&|s| s[2]);
     let y1 = tr.last_state().unwrap();
     let stored =
         0.5 * mn * y1[vi] * y1[vi] + 0.5 * ks * y1[xi] * y1[xi] + sys.contact_energy(0, y1);
     let balance = work - stored - viscous - dissipated;
     // the energy returned at the breakaways (D < 0), a small part of ∫D
-    let returned: f64 = integral(&|s| s.2.min(0.0));
+    let returned: f64 = integral(&|s| s[1].min(0.0));
     // the balance closes to 10⁻⁶ of the work and to a tenth of the returned
     // energy (on a 4× coarser grid the Simpson error of the breakaway
     // transients, ~10⁻⁴ long, is 3·10⁻⁶, a third of it)
