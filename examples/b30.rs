@@ -41,6 +41,9 @@
 //! chain, and the mean step size with and without one (docs/performance.md,
 //! N-scaling: why one global step follows the reversals).
 
+#[path = "support/multirate.rs"]
+mod multirate;
+
 use std::process::ExitCode;
 use std::time::Instant;
 
@@ -69,6 +72,10 @@ struct Args {
     reversals: bool,
     /// `--controller`: step-size controller of rodas4, rodas4-dense and rodas5p.
     controller: StepController,
+    /// `multirate`: refinement threshold θ, buffer cells, largest refined fraction.
+    mr_threshold: f64,
+    mr_buffer: usize,
+    mr_max_refined: f64,
 }
 
 const USAGE: &str = "b30: the B30 benchmark (cyclic LuGre chain) as one JSON line
@@ -79,6 +86,8 @@ usage: b30 [--integrator rodas4|rodas4-dense|rodas5p|ros34pw2|dopri5] [--rtol R]
            [--jacobian chain|blocks]     (blocks: the block store path, for comparisons)
            [--reversals]                 (velocity reversals per step; rodas4|rodas5p)
            [--controller standard|predictive|pi]   (step-size controller; rodas4|rodas5p)
+           [--integrator multirate|multirate-global] [--mr-threshold θ] [--mr-buffer B]
+           [--mr-max-refined F]          (the multirate prototype, examples/support/multirate.rs)
        b30 --sweep K [--t-end T]      (feature `parallel`: K runs, 1 thread vs all)
 
 defaults: rodas4, rtol 1e-6, atol 1e-9, N 30, T 200, omega 1, K 1";
@@ -99,6 +108,9 @@ fn parse() -> Result<Option<Args>, String> {
         blocks_only: false,
         reversals: false,
         controller: StepController::default(),
+        mr_threshold: 1.0,
+        mr_buffer: 1,
+        mr_max_refined: 0.25,
     };
     let mut it = std::env::args().skip(1);
     while let Some(flag) = it.next() {
@@ -135,6 +147,11 @@ fn parse() -> Result<Option<Args>, String> {
                         ))
                     }
                 }
+            }
+            "--mr-threshold" => a.mr_threshold = num("--mr-threshold", value("--mr-threshold")?)?,
+            "--mr-buffer" => a.mr_buffer = num("--mr-buffer", value("--mr-buffer")?)?,
+            "--mr-max-refined" => {
+                a.mr_max_refined = num("--mr-max-refined", value("--mr-max-refined")?)?
             }
             "--jacobian" => {
                 a.blocks_only = match value("--jacobian")?.as_str() {
@@ -267,6 +284,12 @@ fn main() -> ExitCode {
             let chain = CyclicChain::<30, _, _>::uniform(law, wave, params)?;
             return compare_mechanical(&chain, &a);
         }
+        if a.integrator.starts_with("multirate") {
+            let sys = multirate::WindowedChain {
+                chain: Chain::cyclic(a.n, law, wave, params)?,
+            };
+            return run_multirate(&sys, &a);
+        }
         if a.reversals {
             return reversals(&Chain::cyclic(a.n, law, wave, params)?, &a);
         }
@@ -291,6 +314,71 @@ fn main() -> ExitCode {
             ExitCode::FAILURE
         }
     }
+}
+
+/// `--integrator multirate` (`multirate-global`: the same code without
+/// refinement): median wall time over `--repeat` runs and the counters of the
+/// global step and of the local substeps.
+fn run_multirate<L: FrictionLaw>(
+    sys: &multirate::WindowedChain<L>,
+    a: &Args,
+) -> stickslip::Result<String> {
+    use multirate::Windowed;
+    let mut set = multirate::MultirateSettings::new(Tolerances::new(a.rtol, a.atol)?);
+    set.refine = a.integrator == "multirate";
+    set.threshold = a.mr_threshold;
+    set.buffer = a.mr_buffer;
+    set.max_refined = a.mr_max_refined;
+    let mut it = multirate::MultirateRodas4::new(set);
+    let y0 = sys.rest_state();
+    let mut walls = Vec::with_capacity(a.repeat);
+    let mut y = Vec::new();
+    for _ in 0..a.repeat {
+        let start = Instant::now();
+        y = it.solve(sys, &y0, 0.0, a.t_end)?;
+        walls.push(start.elapsed().as_secs_f64());
+    }
+    walls.sort_by(f64::total_cmp);
+    let st = it.stats;
+    let state = if a.state {
+        let parts: Vec<String> = y.iter().map(|v| format!("{v:e}")).collect();
+        format!(",\"y_final\":[{}]", parts.join(","))
+    } else {
+        String::new()
+    };
+    Ok(format!(
+        "{{\"case\":\"B30\",\"integrator\":\"{}\",\"n\":{},\"rtol\":{:e},\"atol\":{:e},\"t_end\":{},\
+         \"omega\":{},\"repeat\":{},\"wall_s\":{:.6},\"wall_min_s\":{:.6},\"accepted\":{},\
+         \"rejected\":{},\"rejected_error\":{},\"rejected_refined\":{},\"refined_steps\":{},\
+         \"windows\":{},\"refined_cells\":{},\"local_accepted\":{},\"local_rejected\":{},\
+         \"local_cell_attempts\":{},\"equivalent_attempts\":{:.1},\"rhs_evals\":{},\
+         \"threshold\":{},\"buffer\":{},\"max_refined\":{}{}}}",
+        a.integrator,
+        a.n,
+        a.rtol,
+        a.atol,
+        a.t_end,
+        a.omega,
+        a.repeat,
+        walls[walls.len() / 2],
+        walls[0],
+        st.accepted,
+        st.rejected + st.rejected_refined,
+        st.rejected,
+        st.rejected_refined,
+        st.refined_steps,
+        st.windows,
+        st.refined_cells,
+        st.local_accepted,
+        st.local_rejected,
+        st.local_cell_attempts,
+        st.equivalent_attempts(sys.cells()),
+        st.rhs_evals,
+        a.mr_threshold,
+        a.mr_buffer,
+        a.mr_max_refined,
+        state
+    ))
 }
 
 /// `--reversals`: one accepted step at a time; per step the contacts whose
