@@ -13,7 +13,10 @@ prototype's own code without refinement, steps clamped to every pulse edge
 like the library) at 1e-6; `multirate` at the rtols of MR_RTOLS (default
 "1e-6"). ROUNDS runs per entry at N = 30 (median), one at the larger N;
 configurations interleaved per N. Binary: target/release/examples/b30 (B30
-env var overrides). MR_ARGS adds arguments to the multirate runs.
+env var overrides). MR_CONFS: multirate configurations "rtol|extra args"
+separated by ";" (default "1e-6|": rtol 1e-6, default settings; e.g.
+"1e-6|;1e-5|;1e-6|--mr-threshold 1e300" adds rtol 1e-5 and the pulse edges
+alone refined). RAW (default /tmp/multirate_scaling.json) keeps every run.
 """
 import json, os, statistics, subprocess, sys
 
@@ -23,9 +26,11 @@ REFDIR = os.environ.get("REFDIR", "/tmp/multirate_refs")
 T = float(sys.argv[1]) if len(sys.argv) > 1 else 20.0
 ROUNDS = int(sys.argv[2]) if len(sys.argv) > 2 else 3
 NS = [int(n) for n in os.environ.get("NS", "30 300 3000").split()]
-MR_ARGS = os.environ.get("MR_ARGS", "").split()
+RAW = os.environ.get("RAW", "/tmp/multirate_scaling.json")
 confs = [("rodas4", "1e-6", ()), ("multirate-global", "1e-6", ())]
-confs += [("multirate", r, tuple(MR_ARGS)) for r in os.environ.get("MR_RTOLS", "1e-6").split()]
+for c in os.environ.get("MR_CONFS", "1e-6|").split(";"):
+    r, _, extra = c.partition("|")
+    confs.append(("multirate", r.strip(), tuple(extra.split())))
 
 def run(integ, rtol, extra, n, atol="1e-9"):
     cmd = [B30, "--integrator", integ, "--n", str(n), "--t-end", f"{T:g}",
@@ -61,9 +66,13 @@ for n in NS:
             cpu.setdefault((c, n), []).append(t)
             last[(c, n)] = j
     print(f"N = {n} done, load {open('/proc/loadavg').read().split()[:3]}", file=sys.stderr)
+with open(RAW, "w") as f:
+    json.dump([dict(conf=list(c), n=n, cpu=cpu[(c, n)],
+                    last={k: v for k, v in last[(c, n)].items() if k != "y_final"},
+                    error=error(last[(c, n)]["y_final"], refs[n])) for c in confs for n in NS], f)
 
-print("| integrator | rtol | N | CPU s | global attempts (acc + rej) | local substeps (acc + rej) | cells per local attempt | refined cells / global step | equivalent global attempts | error of y(T) | s per unit time per blade | relative to N = 30 | vs library rodas4, same N |")
-print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+print("| integrator | rtol | settings | N | CPU s | global attempts (acc + rej) | local substeps (acc + rej) | cells per local attempt | refined cells / global step | equivalent global attempts | error of y(T) | s per unit time per blade | relative to N = 30 | vs library rodas4, same N |")
+print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
 for c in confs:
     base = None
     for n in NS:
@@ -77,7 +86,7 @@ for c in confs:
         cells = j.get("local_cell_attempts", 0) / max(la + lr, 1)
         refined = j.get("refined_cells", 0) / max(j["accepted"], 1)
         eq = j.get("equivalent_attempts", j["accepted"] + j["rejected"])
-        print(f"| {c[0]} | {c[1]} | {n} | {t:.3f} | {j['accepted'] + j['rejected']} ({j['accepted']} + {j['rejected']}) | "
+        print(f"| {c[0]} | {c[1]} | {' '.join(c[2])} | {n} | {t:.3f} | {j['accepted'] + j['rejected']} ({j['accepted']} + {j['rejected']}) | "
               f"{la + lr} ({la} + {lr}) | {cells:.1f} | {refined:.2f} | {eq:.0f} | {err:.1e} | {per:.3e} | {per / base:.2f} | {t / lib:.2f} |")
-        print(json.dumps(dict(integrator=c[0], rtol=c[1], n=n, cpu=cpu[(c, n)], error=err,
-                              **{k: v for k, v in j.items() if k != "y_final"})), file=sys.stderr)
+        print(json.dumps(dict(conf=list(c), n=n, cpu=cpu[(c, n)], error=err,
+                              last={k: v for k, v in j.items() if k != "y_final"})), file=sys.stderr)

@@ -15,10 +15,17 @@
 //! step's 3rd-order dense output (`rodas.f` `CONTRO`). A window of the chain
 //! is an open chain: its Jacobian is the chain form of its own cells (the
 //! halo is a given function of time, so its columns go into the right-hand
-//! side, exactly), factored by the crate's condensation. The global step is
-//! accepted if the RMS of `e_i` over the cells it keeps is ≤ 1 and at most a
-//! fraction `max_refined` of the cells is refined; its next size follows from
-//! that RMS (the elementary controller of `rodas.f`).
+//! side, exactly), factored by the crate's condensation.
+//!
+//! Step-size control of the global step: it is retried with `H/2` if more
+//! than a fraction `max_refined` of the cells have `e_i > θ` (the pulse edges
+//! do not count: the coincident edges of blades `i` and `i + N/2` stay
+//! inside every shorter step) or if every cell is marked, and with the
+//! elementary factor of `rodas.f` if `E`, the RMS of `e_i` over the cells it
+//! keeps, exceeds 1 (with `θ ≤ 1` it never does). The next step is
+//! `H · clamp(0.9 E^{−1/4}, 0.2, 6)`, not larger than `H` after a retry or
+//! when more than `max_refined / 2` of the cells are over `θ`. The local
+//! substeps use the same elementary controller on the RMS over the window.
 //!
 //! With `refine = false` it is plain RODAS4 on the whole chain with the
 //! library's kink clamping (every step ends on the next kink of any cell):
@@ -72,7 +79,7 @@ pub struct MultirateSettings {
     pub threshold: f64,
     /// Buffer cells on each side of a refined cell.
     pub buffer: usize,
-    /// Largest fraction of refined cells for which a global step is kept.
+    /// Largest fraction of cells over the threshold for which a global step is kept.
     pub max_refined: f64,
     /// Initial global step.
     pub h0: f64,
@@ -313,6 +320,7 @@ impl MultirateRodas4 {
     }
 
     /// `y(t1)` from `y(t0) = y0`.
+    #[allow(clippy::needless_range_loop)] // cells index several arrays
     pub fn solve<S: Windowed>(
         &mut self,
         sys: &S,
@@ -329,7 +337,7 @@ impl MultirateRodas4 {
                 found: y0.len(),
             });
         }
-        if !(t1 > t0) || !t0.is_finite() || !t1.is_finite() {
+        if !t0.is_finite() || !t1.is_finite() || t1 <= t0 {
             return Err(Error::InvalidParameter {
                 name: "t1",
                 value: t1,
