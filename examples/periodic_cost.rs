@@ -87,6 +87,15 @@ const USAGE: &str = "periodic_cost: monodromy vs plain period on a cyclic chain
   --diagnose             --krylov --law lugre: two more Arnoldi runs (Ritz
                          tolerance 1e-11; tangent rtol 1e-11) for the
                          multiplier deviation
+  --accuracy             LuGre: the monodromy paths (straddling, kink stepping,
+                         each with and without the columns' error test) at
+                         the tolerances of --rtols (default 1e-7,1e-8,1e-9)
+                         against Dopri5 at --ref-rtol (default 1e-11)
+  --local-errors PATH    LuGre: per-step local column errors of PATH =
+                         straddling | kinks | kinks-internal |
+                         straddling-internal at rtol 1e-8 (or the first of
+                         --rtols) against Dopri5 at 1e-12, carried to the
+                         period's end, by class of step
   --help";
 
 fn min(v: &[f64]) -> f64 {
@@ -748,6 +757,263 @@ fn run_krylov_lugre(
     ))
 }
 
+/// The monodromy paths of the accuracy study.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Path {
+    /// The straddling default (main's path).
+    Straddling,
+    /// Kink stepping, the columns' own error test.
+    Kinks,
+    /// Kink stepping, the columns without error test (internal
+    /// differentiation of the state's steps).
+    KinksInternal,
+    /// Straddling steps, the columns without error test.
+    StraddlingInternal,
+}
+
+impl Path {
+    fn name(self) -> &'static str {
+        match self {
+            Path::Straddling => "straddling",
+            Path::Kinks => "kinks",
+            Path::KinksInternal => "kinks_internal",
+            Path::StraddlingInternal => "straddling_internal",
+        }
+    }
+    fn integrator(self, tol: Tolerances) -> Rodas4Variational {
+        let r = Rodas4Variational::new(Rodas4::new(tol));
+        match self {
+            Path::Straddling => r,
+            Path::Kinks => r.with_kink_stepping(),
+            Path::KinksInternal => r.with_kink_stepping().without_column_error_test(),
+            Path::StraddlingInternal => r.without_column_error_test(),
+        }
+    }
+}
+
+/// Dopri5 on the full variational system (error control over every column),
+/// without the stiffness stop: the accuracy study's independent reference.
+fn dopri_reference(rtol: f64) -> stickslip::Result<Dopri5> {
+    Ok(Dopri5::new(Tolerances::new(rtol, rtol * 1e-2)?).stiffness_test(None))
+}
+
+/// `--accuracy` (LuGre): the monodromy of every path at several tolerances
+/// against Dopri5 at `ref_rtol` (and at 10× `ref_rtol`, for the reference's own
+/// error), with the wall time against one plain RODAS4 period at rtol 1e-8.
+fn run_accuracy<L: FrictionLaw + Clone>(
+    law: L,
+    n: usize,
+    rtols: &[f64],
+    ref_rtol: f64,
+) -> stickslip::Result<String> {
+    let (chain, t) = bench_chain(law, n, 0.02)?;
+    let t0 = 0.3;
+    let tol = Tolerances::new(1e-8, 1e-10)?;
+    let y0 = warm_state(&chain, &mut Rodas4::new(tol), (t0, t, 60.0))?;
+    let final_only = SolveOptions::new(Output::Final);
+    let (plain_s, tr) = timed(|| {
+        solve(&chain, &mut Rodas4::new(tol), &y0, (t0, t0 + t), &final_only)
+            .map_err(stickslip::Error::from)
+    })?;
+    let (ref_s, reference) =
+        timed(|| monodromy(&chain, &mut dopri_reference(ref_rtol)?, t0, &y0, t))?;
+    let reference = reference.monodromy;
+    let loose = monodromy(&chain, &mut dopri_reference(10.0 * ref_rtol)?, t0, &y0, t)?.monodromy;
+    let scale = reference.norm();
+    let mut lines = vec![format!(
+        "{{\"example\": \"periodic_cost\", \"mode\": \"accuracy\", \"blades\": {n}, \
+         \"plain_s\": {plain_s:.6}, \"plain_steps\": {}, \"reference\": \"dopri5\", \
+         \"reference_rtol\": {ref_rtol:e}, \"reference_s\": {ref_s:.3}, \
+         \"reference_vs_10x_looser\": {:.1e}}}",
+        tr.stats.accepted,
+        (&loose - &reference).norm() / scale
+    )];
+    for &rtol in rtols {
+        let tol = Tolerances::new(rtol, rtol * 1e-2)?;
+        for path in [
+            Path::Straddling,
+            Path::Kinks,
+            Path::KinksInternal,
+            Path::StraddlingInternal,
+        ] {
+            let mut r = path.integrator(tol);
+            let (s, m) = timed(|| monodromy(&chain, &mut r, t0, &y0, t))?;
+            let e = (&m.monodromy - &reference).norm() / scale;
+            lines.push(format!(
+                "{{\"mode\": \"accuracy\", \"blades\": {n}, \"path\": \"{}\", \"rtol\": {rtol:e}, \
+                 \"error\": {e:.2e}, \"steps\": {}, \"retakes\": {}, \"landings\": {}, \
+                 \"wall_s\": {s:.4}, \"ratio\": {:.1}}}",
+                path.name(),
+                Stepper::stats(&r).accepted,
+                r.column_retakes(),
+                r.kink_landings(),
+                s / plain_s
+            ));
+        }
+    }
+    Ok(lines.join("\n"))
+}
+
+/// `--local-errors` (LuGre): one monodromy of `path` at rtol 1e-8 stepped by
+/// hand; each step's columns are integrated again from the step's start by
+/// Dopri5 at rtol 1e-12 (local reference), and each step's local column error
+/// `E_k` is carried to the period's end by `M Φ_k⁻¹` (`M` a Dopri5 monodromy
+/// at 1e-11, `Φ_k` the columns at the step's end). Steps are classed as
+/// landed on a kink, first after a landing, straddling a crossing (sign
+/// change of an indicator over the step, not landed), with a double crossing
+/// seen on the dense output (16 samples) and plain. Prints per class the
+/// number of steps, the norm of the summed carried errors and the sum of
+/// their norms (relative to `‖M‖`), and the same for the state's local error.
+fn run_local_errors<L: FrictionLaw + Clone>(
+    law: L,
+    n: usize,
+    path: Path,
+    rtol: f64,
+) -> stickslip::Result<String> {
+    use nalgebra::DMatrix;
+    use stickslip::system::OdeJacobian;
+    let (chain, t) = bench_chain(law, n, 0.02)?;
+    let t0 = 0.3;
+    let tol = Tolerances::new(1e-8, 1e-10)?;
+    let y0 = warm_state(&chain, &mut Rodas4::new(tol), (t0, t, 60.0))?;
+    let dim = chain.dim();
+    let reference = monodromy(&chain, &mut dopri_reference(1e-11)?, t0, &y0, t)?.monodromy;
+    let scale = reference.norm();
+    let var = Variational::new(&chain)?;
+    let mut z0 = vec![0.0; dim + dim * dim];
+    z0[..dim].copy_from_slice(&y0);
+    for c in 0..dim {
+        z0[dim + c * dim + c] = 1.0;
+    }
+    let mut rv = path.integrator(Tolerances::new(rtol, rtol * 1e-2)?);
+    rv.init(&var, t0, &z0, t0 + t)?;
+    let kinks = chain.jacobian_kinks();
+    const CLASSES: [&str; 5] = ["landed", "after_landing", "straddling", "double", "plain"];
+    let mut sums = vec![DMatrix::<f64>::zeros(dim, dim); CLASSES.len()];
+    let mut norm_sums = [0.0f64; 5];
+    let mut counts = [0usize; 5];
+    let mut state_err = [0.0f64; 5];
+    let mut worst = vec![(0.0f64, 0.0f64, 0usize); 0];
+    let mut prev_landed = false;
+    let mut steps_log = Vec::new();
+    let mut zbuf = vec![0.0; dim + dim * dim];
+    let local_opts = SolveOptions::new(Output::Final);
+    let mut guard = 0usize;
+    while rv.t() < t0 + t && guard < 1_000_000 {
+        guard += 1;
+        let z_prev = rv.state().to_vec();
+        let landings = rv.kink_landings();
+        rv.step(&var)?;
+        let (tp, tn) = (rv.t_prev(), rv.t());
+        if tn <= tp {
+            continue;
+        }
+        let landed = rv.kink_landings() > landings;
+        // crossings over the step: sign changes between the ends, and on
+        // 16 samples of the dense output
+        let (mut straddles, mut double) = (false, false);
+        for k in 0..kinks {
+            let mut changes = 0;
+            let mut g_prev = chain.jacobian_kink(k, tp, &z_prev[..dim]);
+            for i in 1..=16 {
+                let ti = tp + (tn - tp) * f64::from(i) / 16.0;
+                rv.interpolate(ti, &mut zbuf)?;
+                let g = chain.jacobian_kink(k, ti, &zbuf[..dim]);
+                if g * g_prev < 0.0 {
+                    changes += 1;
+                }
+                if g != 0.0 {
+                    g_prev = g;
+                }
+            }
+            let g_end = chain.jacobian_kink(k, tn, &rv.state()[..dim]);
+            let g_start = chain.jacobian_kink(k, tp, &z_prev[..dim]);
+            if g_start * g_end < 0.0 && !landed {
+                straddles = true;
+            }
+            if changes >= 2 {
+                double = true;
+            }
+        }
+        let class = if double {
+            3
+        } else if straddles {
+            2
+        } else if landed {
+            0
+        } else if prev_landed {
+            1
+        } else {
+            4
+        };
+        prev_landed = landed;
+        // the reference step map S_k from identity columns at the step's
+        // start; E_k = Φ_k − S_k Φ_{k−1}
+        let mut zi = vec![0.0; dim + dim * dim];
+        zi[..dim].copy_from_slice(&z_prev[..dim]);
+        for c in 0..dim {
+            zi[dim + c * dim + c] = 1.0;
+        }
+        let local = solve(&var, &mut dopri_reference(1e-12)?, &zi, (tp, tn), &local_opts)?;
+        let z_loc = local.last_state().unwrap_or_default();
+        let s_ref = DMatrix::from_column_slice(dim, dim, &z_loc[dim..]);
+        let z_new = rv.state();
+        let phi_prev = DMatrix::from_column_slice(dim, dim, &z_prev[dim..]);
+        let e = DMatrix::from_column_slice(dim, dim, &z_new[dim..]) - &s_ref * phi_prev;
+        state_err[class] += z_new[..dim]
+            .iter()
+            .zip(&z_loc[..dim])
+            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+        counts[class] += 1;
+        steps_log.push((tp, class, e, s_ref));
+    }
+    // carried to the period's end by the reference step maps of the later
+    // steps (backwards): Φ_K − P_0 Φ_0 = Σ_k P_k E_k exactly
+    let mut p = DMatrix::<f64>::identity(dim, dim);
+    let mut p0 = DMatrix::<f64>::identity(dim, dim);
+    for (tp, class, e, s_ref) in steps_log.iter().rev() {
+        let carried = &p * e;
+        let c = carried.norm() / scale;
+        sums[*class] += &carried;
+        norm_sums[*class] += c;
+        worst.push((c, *tp, *class));
+        p = &p * s_ref;
+        p0 = p.clone();
+    }
+    worst.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let total: DMatrix<f64> = sums.iter().fold(DMatrix::zeros(dim, dim), |a, s| a + s);
+    let m_end = DMatrix::from_column_slice(dim, dim, &rv.state()[dim..]);
+    let mut line = format!(
+        "{{\"mode\": \"local_errors\", \"blades\": {n}, \"path\": \"{}\", \"rtol\": {rtol:e}, \
+         \"steps\": {}, \"landings\": {}, \"retakes\": {}, \"global_error\": {:.2e}, \
+         \"sum_of_carried_local_errors\": {:.2e}, \"state_error_part\": {:.2e}",
+        path.name(),
+        guard,
+        rv.kink_landings(),
+        rv.column_retakes(),
+        (&m_end - &reference).norm() / scale,
+        total.norm() / scale,
+        (&p0 - &reference).norm() / scale
+    );
+    for (i, name) in CLASSES.iter().enumerate() {
+        line += &format!(
+            ", \"{name}\": {{\"steps\": {}, \"carried\": {:.2e}, \"sum_of_norms\": {:.2e}, \
+             \"state_local_max_sum\": {:.2e}}}",
+            counts[i],
+            sums[i].norm() / scale,
+            norm_sums[i],
+            state_err[i]
+        );
+    }
+    let top: Vec<String> = worst
+        .iter()
+        .take(12)
+        .map(|(c, tp, k)| format!("[{tp:.6}, {c:.2e}, \"{}\"]", CLASSES[*k]))
+        .collect();
+    line += &format!(", \"largest\": [{}]}}", top.join(", "));
+    Ok(line)
+}
+
 fn main() -> ExitCode {
     let mut sizes = vec![6usize, 12, 30];
     let mut repeat = 3usize;
@@ -756,6 +1022,11 @@ fn main() -> ExitCode {
     let mut profile = None;
     let mut kinks = false;
     let mut diagnose = false;
+    let mut accuracy = false;
+    let mut local_errors = None;
+    let mut rtols = vec![1e-7, 1e-8, 1e-9];
+    let mut ref_rtol = 1e-11;
+    let mut rtols_given = false;
     let mut kopts = KrylovOptions::new();
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
@@ -779,6 +1050,38 @@ fn main() -> ExitCode {
             },
             "--krylov" => krylov = true,
             "--kinks" => kinks = true,
+            "--accuracy" => accuracy = true,
+            "--local-errors" => match args.next().as_deref() {
+                Some("straddling") => local_errors = Some(Path::Straddling),
+                Some("kinks") => local_errors = Some(Path::Kinks),
+                Some("kinks-internal") => local_errors = Some(Path::KinksInternal),
+                Some("straddling-internal") => local_errors = Some(Path::StraddlingInternal),
+                _ => {
+                    eprintln!("error: --local-errors takes straddling, kinks, kinks-internal or straddling-internal");
+                    return ExitCode::FAILURE;
+                }
+            },
+            "--rtols" => match args.next().map(|v| {
+                v.split(',')
+                    .map(str::parse)
+                    .collect::<Result<Vec<f64>, _>>()
+            }) {
+                Some(Ok(v)) if !v.is_empty() && v.iter().all(|&r| (1e-13..1e-2).contains(&r)) => {
+                    rtols = v;
+                    rtols_given = true;
+                }
+                _ => {
+                    eprintln!("error: --rtols takes tolerances in [1e-13, 1e-2), e.g. 1e-7,1e-8");
+                    return ExitCode::FAILURE;
+                }
+            },
+            "--ref-rtol" => match args.next().map(|v| v.parse::<f64>()) {
+                Some(Ok(r)) if (1e-13..1e-6).contains(&r) => ref_rtol = r,
+                _ => {
+                    eprintln!("error: --ref-rtol takes a tolerance in [1e-13, 1e-6)");
+                    return ExitCode::FAILURE;
+                }
+            },
             "--diagnose" => diagnose = true,
             "--forcing" => match args.next().as_deref().map(|f| match f {
                 "ew" => KrylovOptions::new().eisenstat_walker(0.9, 0.9),
@@ -839,7 +1142,12 @@ fn main() -> ExitCode {
         };
         let arctangent_law =
             || Arctangent::new(Stribeck::new(0.4, 0.3, 0.05, 2.0).expect("valid"), 30.0);
-        let result = if kinks {
+        let result = if accuracy {
+            lugre_law().and_then(|law| run_accuracy(law, n, &rtols, ref_rtol))
+        } else if let Some(path) = local_errors {
+            let rtol = if rtols_given { rtols[0] } else { 1e-8 };
+            lugre_law().and_then(|law| run_local_errors(law, n, path, rtol))
+        } else if kinks {
             lugre_law().and_then(|law| run_kinks(law, n, 1e-3))
         } else if let Some(how) = profile {
             if lugre {
