@@ -20,10 +20,8 @@
 //!   RODAS4 step's factorisation), against the full monodromy and the full
 //!   shooting with the same integrator (rtol 1e-10).
 //!
-//! The default mode runs [`Rodas4Variational`] with the straddling steps
-//! ([`Rodas4Variational::without_kink_stepping`], the path before kink
-//! stepping became the default: the `rodas_*` fields and the variants below)
-//! and with kink stepping (the default: the steps end on the `v_rel = 0`
+//! The default mode also runs the monodromy with kink stepping
+//! ([`Rodas4Variational::with_kink_stepping`]: the steps end on the `v_rel = 0`
 //! kinks of the LuGre Jacobian; bit-identical on the smooth arctangent law;
 //! `kink_*` fields, and for LuGre the deviations from a kink-stepping run
 //! 100× tighter), the columns' error test with the old
@@ -243,16 +241,18 @@ fn run<L: FrictionLaw + Clone>(
         // the same monodromy with the columns solved one at a time through
         // the condensed factors (the code before `ColumnSolve::Interleaved`),
         // and through block factors kept as well
-        let mut ro = Rodas4Variational::new(Rodas4::new(tol))
-            .without_kink_stepping()
-            .with_column_solve(ColumnSolve::OneAtATime);
+        let mut ro =
+            Rodas4Variational::new(Rodas4::new(tol))
+                .without_kink_stepping()
+                .with_column_solve(ColumnSolve::OneAtATime);
         let (s, fo) = timed(|| monodromy(&chain, &mut ro, t0, &y0, t))?;
         full_o.push(s);
         steps_ro = Stepper::stats(&ro).accepted;
         one_at_a_time = Some(fo.monodromy);
-        let mut rb = Rodas4Variational::new(Rodas4::new(tol))
-            .without_kink_stepping()
-            .with_column_solve(ColumnSolve::BlockFactors);
+        let mut rb =
+            Rodas4Variational::new(Rodas4::new(tol))
+                .without_kink_stepping()
+                .with_column_solve(ColumnSolve::BlockFactors);
         let (s, fb) = timed(|| monodromy(&chain, &mut rb, t0, &y0, t))?;
         full_b.push(s);
         steps_rb = Stepper::stats(&rb).accepted;
@@ -270,9 +270,10 @@ fn run<L: FrictionLaw + Clone>(
         Some(m) => m,
         None => {
             let tight = Rodas4::new(Tolerances::new(1e-9, 1e-11)?);
-            let tight = Rodas4Variational::new(tight)
-                .without_kink_stepping()
-                .with_column_weighting(ColumnWeighting::Entrywise);
+            let tight =
+                Rodas4Variational::new(tight)
+                    .without_kink_stepping()
+                    .with_column_weighting(ColumnWeighting::Entrywise);
             monodromy(&chain, &mut { tight }, t0, &y0, t)?.monodromy
         }
     };
@@ -404,8 +405,7 @@ fn run_profile<L: FrictionLaw + Clone>(
     ))
 }
 
-/// `--kinks` (LuGre): the straddling monodromy (with `--kink-stepping`: the
-/// default, kink stepping) stepped by hand. Every zero
+/// `--kinks` (LuGre): the default monodromy stepped by hand. Every zero
 /// crossing of a relative velocity `v_{i+1} − v_i` (where the LuGre Jacobian
 /// has its `|v|` kink) is located between two accepted steps (linear
 /// interpolation), and each step's column retakes are attributed to the
@@ -821,14 +821,8 @@ fn run_accuracy<L: FrictionLaw + Clone>(
     let y0 = warm_state(&chain, &mut Rodas4::new(tol), (t0, t, 60.0))?;
     let final_only = SolveOptions::new(Output::Final);
     let (plain_s, tr) = timed(|| {
-        solve(
-            &chain,
-            &mut Rodas4::new(tol),
-            &y0,
-            (t0, t0 + t),
-            &final_only,
-        )
-        .map_err(stickslip::Error::from)
+        solve(&chain, &mut Rodas4::new(tol), &y0, (t0, t0 + t), &final_only)
+            .map_err(stickslip::Error::from)
     })?;
     let (ref_s, reference) =
         timed(|| monodromy(&chain, &mut dopri_reference(ref_rtol)?, t0, &y0, t))?;
@@ -969,13 +963,7 @@ fn run_local_errors<L: FrictionLaw + Clone>(
         for c in 0..dim {
             zi[dim + c * dim + c] = 1.0;
         }
-        let local = solve(
-            &var,
-            &mut dopri_reference(1e-12)?,
-            &zi,
-            (tp, tn),
-            &local_opts,
-        )?;
+        let local = solve(&var, &mut dopri_reference(1e-12)?, &zi, (tp, tn), &local_opts)?;
         let z_loc = local.last_state().unwrap_or_default();
         let s_ref = DMatrix::from_column_slice(dim, dim, &z_loc[dim..]);
         let z_new = rv.state();

@@ -194,10 +194,7 @@ fn landed_steps_end_on_the_closed_form_crossings() -> Result<()> {
             .copied()
             .min_by(|a, b| (a.0 - tc).abs().total_cmp(&(b.0 - tc).abs()))
             .unwrap_or((f64::NAN, f64::NAN, f64::NAN));
-        assert!(
-            (t_end - tc).abs() < 1e-8,
-            "landing {t_end} vs crossing {tc}"
-        );
+        assert!((t_end - tc).abs() < 1e-8, "landing {t_end} vs crossing {tc}");
         assert!(v * v_start < 0.0, "end velocity {v:e} not past the kink");
         assert!(v.abs() < 1e-12, "end velocity {v:e}");
     }
@@ -221,10 +218,7 @@ fn lugre_chain_kink_stepping_is_at_least_as_accurate_as_straddling() -> Result<(
         let mk = monodromy(&chain, &mut k, t0, &y0, t)?.monodromy;
         let mut s = straddling(rtol)?;
         let ms = monodromy(&chain, &mut s, t0, &y0, t)?.monodromy;
-        let (ek, es) = (
-            (&mk - &reference).norm() / scale,
-            (&ms - &reference).norm() / scale,
-        );
+        let (ek, es) = ((&mk - &reference).norm() / scale, (&ms - &reference).norm() / scale);
         eprintln!(
             "LuGre N = 6, rtol {rtol:e}: kink stepping {ek:.2e} ({} steps, {} landings), \
              straddling {es:.2e} ({} steps)",
