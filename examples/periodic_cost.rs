@@ -215,7 +215,7 @@ fn run<L: FrictionLaw + Clone>(
         })?;
         plain_r.push(s);
         steps_r = tr.stats.accepted;
-        let mut rv = Rodas4Variational::new(Rodas4::new(tol)).without_kink_stepping();
+        let mut rv = Rodas4Variational::new(Rodas4::new(tol));
         let (s, fr) = timed(|| monodromy(&chain, &mut rv, t0, &y0, t))?;
         full_r.push(s);
         steps_rm = Stepper::stats(&rv).accepted;
@@ -230,7 +230,6 @@ fn run<L: FrictionLaw + Clone>(
         landings = rk.kink_landings();
         straddling = Some(fk.monodromy);
         let mut re = Rodas4Variational::new(Rodas4::new(tol))
-            .without_kink_stepping()
             .with_column_weighting(ColumnWeighting::Entrywise);
         let (s, fe) = timed(|| monodromy(&chain, &mut re, t0, &y0, t))?;
         full_e.push(s);
@@ -242,24 +241,18 @@ fn run<L: FrictionLaw + Clone>(
         // the condensed factors (the code before `ColumnSolve::Interleaved`),
         // and through block factors kept as well
         let mut ro =
-            Rodas4Variational::new(Rodas4::new(tol))
-                .without_kink_stepping()
-                .with_column_solve(ColumnSolve::OneAtATime);
+            Rodas4Variational::new(Rodas4::new(tol)).with_column_solve(ColumnSolve::OneAtATime);
         let (s, fo) = timed(|| monodromy(&chain, &mut ro, t0, &y0, t))?;
         full_o.push(s);
         steps_ro = Stepper::stats(&ro).accepted;
         one_at_a_time = Some(fo.monodromy);
         let mut rb =
-            Rodas4Variational::new(Rodas4::new(tol))
-                .without_kink_stepping()
-                .with_column_solve(ColumnSolve::BlockFactors);
+            Rodas4Variational::new(Rodas4::new(tol)).with_column_solve(ColumnSolve::BlockFactors);
         let (s, fb) = timed(|| monodromy(&chain, &mut rb, t0, &y0, t))?;
         full_b.push(s);
         steps_rb = Stepper::stats(&rb).accepted;
         block_factors = Some(fb.monodromy);
-        let mut rs = Rodas4Variational::new(Rodas4::new(tol))
-            .without_kink_stepping()
-            .without_column_error_test();
+        let mut rs = Rodas4Variational::new(Rodas4::new(tol)).without_column_error_test();
         let (s, fs) = timed(|| monodromy(&chain, &mut rs, t0, &y0, t))?;
         full_s.push(s);
         state_steps = Some(fs.monodromy);
@@ -271,9 +264,7 @@ fn run<L: FrictionLaw + Clone>(
         None => {
             let tight = Rodas4::new(Tolerances::new(1e-9, 1e-11)?);
             let tight =
-                Rodas4Variational::new(tight)
-                    .without_kink_stepping()
-                    .with_column_weighting(ColumnWeighting::Entrywise);
+                Rodas4Variational::new(tight).with_column_weighting(ColumnWeighting::Entrywise);
             monodromy(&chain, &mut { tight }, t0, &y0, t)?.monodromy
         }
     };
@@ -426,8 +417,8 @@ fn run_kinks<L: FrictionLaw + Clone>(law: L, n: usize, window: f64) -> stickslip
         z0[dim + c * dim + c] = 1.0;
     }
     let mut rv = Rodas4Variational::new(Rodas4::new(tol));
-    if !std::env::args().any(|a| a == "--kink-stepping") {
-        rv = rv.without_kink_stepping();
+    if std::env::args().any(|a| a == "--kink-stepping") {
+        rv = rv.with_kink_stepping();
     }
     rv.init(&var, t0, &z0, t0 + t)?;
     let vrel = |y: &[f64], i: usize| y[b * ((i + 1) % n) + 1] - y[b * i + 1];
@@ -792,10 +783,10 @@ impl Path {
     fn integrator(self, tol: Tolerances) -> Rodas4Variational {
         let r = Rodas4Variational::new(Rodas4::new(tol));
         match self {
-            Path::Straddling => r.without_kink_stepping(),
+            Path::Straddling => r,
             Path::Kinks => r.with_kink_stepping(),
             Path::KinksInternal => r.with_kink_stepping().without_column_error_test(),
-            Path::StraddlingInternal => r.without_kink_stepping().without_column_error_test(),
+            Path::StraddlingInternal => r.without_column_error_test(),
         }
     }
 }

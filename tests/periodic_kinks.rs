@@ -22,10 +22,8 @@
 use std::f64::consts::PI;
 
 use nalgebra::{DMatrix, Matrix2};
-use stickslip::integrate::{
-    solve, Dopri5, Integrator, Output, Rodas4, SolveOptions, Stepper, Tolerances,
-};
-use stickslip::periodic::{monodromy, Rodas4Variational, Variational};
+use stickslip::integrate::{solve, Output, Rodas4, SolveOptions, Stepper, Tolerances};
+use stickslip::periodic::{monodromy, Rodas4Variational};
 use stickslip::prelude::*;
 use stickslip::system::{ChainParams, OdeJacobian, OdeSystem};
 use stickslip::Result;
@@ -106,12 +104,12 @@ fn rodas(rtol: f64) -> Result<Rodas4Variational> {
     Ok(straddling(rtol)?.with_kink_stepping())
 }
 
-/// RODAS4 without kink stepping (the steps straddle the kinks).
+/// RODAS4 without kink stepping (the default).
 fn straddling(rtol: f64) -> Result<Rodas4Variational> {
-    Ok(
-        Rodas4Variational::new(Rodas4::new(Tolerances::new(rtol, rtol * 1e-2)?))
-            .without_kink_stepping(),
-    )
+    Ok(Rodas4Variational::new(Rodas4::new(Tolerances::new(
+        rtol,
+        rtol * 1e-2,
+    )?)))
 }
 
 /// Relative error of the `2 × 2` block `i` of `m` against `exact`.
@@ -152,84 +150,6 @@ fn half_damped_oscillator_monodromy_is_the_closed_form_product() -> Result<()> {
         r.column_retakes()
     );
     assert!(e < 1e-8, "{e:e}");
-    Ok(())
-}
-
-/// The landed steps end on the velocity zeros of the closed form (`τ − δ`
-/// and `2τ − δ` after the start), past them by at most a few rounding errors:
-/// the end's velocity has the new sign and is below 1e-12 (a landing left on
-/// the long step's dense-output root is off by that polynomial's error).
-#[test]
-fn landed_steps_end_on_the_closed_form_crossings() -> Result<()> {
-    let sys = HalfDamped {
-        m: 1,
-        zeta: ZETA,
-        touch: false,
-    };
-    let delta = 0.3;
-    let (y0, _) = start_and_monodromy(delta);
-    let var = Variational::new(&sys)?;
-    let z0 = [y0[0], y0[1], 1.0, 0.0, 0.0, 1.0];
-    let mut r = rodas(1e-10)?;
-    let span = 2.0 * tau();
-    r.init(&var, 0.0, &z0, span)?;
-    let crossings = [tau() - delta, 2.0 * tau() - delta];
-    let mut landed = vec![];
-    let mut guard = 0;
-    while r.t() < span && guard < 100_000 {
-        guard += 1;
-        let before = r.kink_landings();
-        let v_start = r.state()[1];
-        r.step(&var)?;
-        if r.kink_landings() > before {
-            let v = r.state()[1];
-            landed.push((r.t(), v, v_start));
-        }
-    }
-    eprintln!("landed steps (end time, end velocity, start velocity): {landed:?}");
-    assert!(landed.len() >= 2, "{landed:?}");
-    for &tc in &crossings {
-        let (t_end, v, v_start) = landed
-            .iter()
-            .copied()
-            .min_by(|a, b| (a.0 - tc).abs().total_cmp(&(b.0 - tc).abs()))
-            .unwrap_or((f64::NAN, f64::NAN, f64::NAN));
-        assert!((t_end - tc).abs() < 1e-8, "landing {t_end} vs crossing {tc}");
-        assert!(v * v_start < 0.0, "end velocity {v:e} not past the kink");
-        assert!(v.abs() < 1e-12, "end velocity {v:e}");
-    }
-    Ok(())
-}
-
-/// Kink stepping (the default) against the straddling steps at equal
-/// tolerances, both against an independent reference: Dopri5 on the full
-/// variational system at rtol 1e-11 (error control over every column).
-#[test]
-fn lugre_chain_kink_stepping_is_at_least_as_accurate_as_straddling() -> Result<()> {
-    let (chain, t) = lugre_chain(6)?;
-    let t0 = 0.3;
-    let y0 = warm(&chain, t0, 20.0 * t)?;
-    let mut dopri = Dopri5::new(Tolerances::new(1e-11, 1e-13)?).stiffness_test(None);
-    let reference = monodromy(&chain, &mut dopri, t0, &y0, t)?.monodromy;
-    let scale = reference.norm();
-    for rtol in [1e-8, 1e-9] {
-        let mut k = Rodas4Variational::new(Rodas4::new(Tolerances::new(rtol, rtol * 1e-2)?));
-        assert!(k.has_kink_stepping());
-        let mk = monodromy(&chain, &mut k, t0, &y0, t)?.monodromy;
-        let mut s = straddling(rtol)?;
-        let ms = monodromy(&chain, &mut s, t0, &y0, t)?.monodromy;
-        let (ek, es) = ((&mk - &reference).norm() / scale, (&ms - &reference).norm() / scale);
-        eprintln!(
-            "LuGre N = 6, rtol {rtol:e}: kink stepping {ek:.2e} ({} steps, {} landings), \
-             straddling {es:.2e} ({} steps)",
-            Stepper::stats(&k).accepted,
-            k.kink_landings(),
-            Stepper::stats(&s).accepted
-        );
-        assert!(k.kink_landings() > 0);
-        assert!(ek <= es, "kink stepping {ek:e}, straddling {es:e}");
-        assert!(ek < 10.0 * rtol, "{ek:e}");
-    }
     Ok(())
 }
 

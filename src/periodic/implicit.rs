@@ -408,16 +408,10 @@ struct Work {
 /// Non-Smooth Mechanical Systems*, 2004, ch. 7): the columns go on
 /// unchanged. A zero that is touched without a sign change, or two zeros of
 /// one indicator within one step, are not seen (the columns' error test
-/// still guards those steps). The landing is a Newton iteration on the
-/// retaken step's end (each iterate one retake of the state step, the
-/// indicator's slope from the retaken step's dense output) until the end lies
-/// past the crossing by a few rounding errors of the time: a landing left
-/// where the long step's dense output puts the root would step a sliver past
-/// the kink with the other side's Jacobian, and those slivers were most of
-/// the monodromy error (`docs/performance.md`, monodromy section). Systems
-/// without indicators (e.g. the arctangent law) are stepped exactly as
-/// without this, bit for bit. On by default
-/// ([`Self::without_kink_stepping`] for the straddling steps). **Cost per step:** up to 13 extra
+/// still guards those steps). Systems without indicators (the default, e.g.
+/// the arctangent law) are stepped exactly as without this, bit for bit.
+/// Off by default ([`Self::with_kink_stepping`]): at equal tolerances it is
+/// less accurate than the straddling steps on the LuGre chains. **Cost per step:** up to 13 extra
 /// Jacobian evaluations (the six stages, `∂J/∂t` and the six differences
 /// along `k_s`; `O(N)` each on a chain) and, per column, 11 structured
 /// products (stage 1 multiplies `φ₀` by `J(t₀, y₀) + B_1` at once) and 6
@@ -553,7 +547,7 @@ impl Rodas4Variational {
             column_test: true,
             weighting: ColumnWeighting::default(),
             solve: ColumnSolve::default(),
-            kink_stepping: true,
+            kink_stepping: false,
             kinks: Vec::new(),
             ybuf: Vec::new(),
             landings: 0,
@@ -619,16 +613,15 @@ impl Rodas4Variational {
         self.retakes
     }
     /// Ends the steps on the zero crossings of the system's kink indicators
-    /// ([`OdeJacobian::jacobian_kinks`]; the default, so this only undoes
-    /// [`Self::without_kink_stepping`]); a no-op for systems without
-    /// indicators.
+    /// ([`OdeJacobian::jacobian_kinks`]; off by default). On the LuGre chain
+    /// it takes fewer steps and retakes than the straddling default, but at
+    /// the same tolerances it is less accurate (`docs/performance.md`,
+    /// monodromy section); a no-op for systems without indicators.
     ///
     /// ```
     /// use stickslip::integrate::{Rodas4, Tolerances};
     /// use stickslip::periodic::Rodas4Variational;
     /// let r = Rodas4Variational::new(Rodas4::new(Tolerances::new(1e-8, 1e-10)?));
-    /// assert!(r.has_kink_stepping());
-    /// let r = r.without_kink_stepping();
     /// assert!(!r.has_kink_stepping());
     /// assert!(r.with_kink_stepping().has_kink_stepping());
     /// # Ok::<(), stickslip::Error>(())
@@ -636,17 +629,6 @@ impl Rodas4Variational {
     pub fn with_kink_stepping(self) -> Self {
         Self {
             kink_stepping: true,
-            ..self
-        }
-    }
-    /// Lets the steps straddle the kinks of the Jacobian (the code before
-    /// kink stepping became the default; the columns' error test then
-    /// shortens every step across a kink). On the LuGre chains it needs
-    /// more steps for a less accurate monodromy (`docs/performance.md`,
-    /// monodromy section); kept for comparisons.
-    pub fn without_kink_stepping(self) -> Self {
-        Self {
-            kink_stepping: false,
             ..self
         }
     }
