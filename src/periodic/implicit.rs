@@ -54,9 +54,9 @@ pub const MAX_KINKS_PER_STATE: usize = 16;
 /// Columns propagated together, interleaved (the remainder 4, 2, 1 at a time).
 const CHUNK: usize = 8;
 
-/// Most Newton iterations (each a retake of the state step) that move the
-/// end of a step landed on a kink crossing onto the crossing.
-const MAX_LANDING_ITERATIONS: usize = 6;
+/// Most retakes of a step landed on a kink crossing whose retaken state is
+/// not yet past the kink (each moves the landing a little later).
+const MAX_NUDGES: usize = 3;
 
 /// Largest shift of a stage argument towards the step's start (as a fraction
 /// of its distance) that puts it back on the step's side of a kink.
@@ -1053,7 +1053,7 @@ impl Rodas4Variational {
     fn land_on_kink<S: OdeJacobian + ?Sized>(&mut self, sys: &S) -> Result<bool> {
         let (tp, tn) = (self.rodas.t_prev(), self.rodas.t());
         let slack = 64.0 * f64::EPSILON * tn.abs().max(1.0);
-        let mut first: Option<(f64, usize)> = None;
+        let mut first: Option<(f64, usize, f64)> = None;
         for k in 0..self.kinks.len() {
             let g0 = self.kinks[k];
             let g1 = sys.jacobian_kink(k, tn, self.rodas.state());
@@ -1063,7 +1063,7 @@ impl Rodas4Variational {
                 continue;
             }
             let (mut b, mut gb) = (tn, g1);
-            if let Some((tc, _)) = first {
+            if let Some((tc, _, _)) = first {
                 self.rodas.interpolate(tc, &mut self.ybuf)?;
                 let gc = sys.jacobian_kink(k, tc, &self.ybuf);
                 if (g0 * gc).is_nan() || g0 * gc >= 0.0 {
@@ -1082,9 +1082,9 @@ impl Rodas4Variational {
                 b,
                 gb,
             )?;
-            first = Some((tc, k));
+            first = Some((tc, k, (g1 - g0) / (tn - tp)));
         }
-        let Some((tc, k)) = first else {
+        let Some((tc, k, slope)) = first else {
             return Ok(false);
         };
         if tc <= tp {
@@ -1094,38 +1094,19 @@ impl Rodas4Variational {
             return Ok(true); // on the step's end already
         }
         let g0 = self.kinks[k];
-        // Newton on the retaken step's end: the end's indicator as a function
-        // of the step's end time is smooth (one side of the kink over the
-        // step); its slope is read off the retaken step's dense output. The
-        // iteration stops once the end lies past the crossing by at most a
-        // few rounding errors of the time, so that the sliver of the step
-        // beyond the kink (stepped with the other side's Jacobian) is of the
-        // size of the rounding, not of the dense output's error.
-        let tol_t = 4.0 * slack;
         let mut t_land = tc;
-        Integrator::<S>::retake(&mut self.rodas, sys, t_land)?;
-        for _ in 0..MAX_LANDING_ITERATIONS {
+        for _ in 0..MAX_NUDGES {
+            Integrator::<S>::retake(&mut self.rodas, sys, t_land)?;
             let g = sys.jacobian_kink(k, t_land, self.rodas.state());
-            let d = 1e-3 * (t_land - tp);
-            self.rodas.interpolate(t_land - d, &mut self.ybuf)?;
-            let gd = sys.jacobian_kink(k, t_land - d, &self.ybuf);
-            let shift = -g * d / (g - gd);
-            let past = g0 * g < 0.0;
-            if !shift.is_finite() || (past && shift.abs() <= tol_t) {
+            if g0 * g < 0.0 {
                 break;
             }
-            // aim a little past the root (the end must be on the far side)
-            let next = t_land + shift + 2.0 * slack;
-            if next <= tp || next.is_nan() {
-                break;
-            }
-            if next >= tn - slack {
-                // the crossing is at the step's end: the whole step
-                Integrator::<S>::retake(&mut self.rodas, sys, tn)?;
+            // the retaken state is short of the kink by |g|: land later
+            let next = t_land + 2.0 * g.abs() / slope.abs() + slack;
+            if next.is_nan() || next >= tn - slack {
                 break;
             }
             t_land = next;
-            Integrator::<S>::retake(&mut self.rodas, sys, t_land)?;
         }
         self.landings += 1;
         Ok(true)
