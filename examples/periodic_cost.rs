@@ -812,8 +812,14 @@ fn run_accuracy<L: FrictionLaw + Clone>(
     let y0 = warm_state(&chain, &mut Rodas4::new(tol), (t0, t, 60.0))?;
     let final_only = SolveOptions::new(Output::Final);
     let (plain_s, tr) = timed(|| {
-        solve(&chain, &mut Rodas4::new(tol), &y0, (t0, t0 + t), &final_only)
-            .map_err(stickslip::Error::from)
+        solve(
+            &chain,
+            &mut Rodas4::new(tol),
+            &y0,
+            (t0, t0 + t),
+            &final_only,
+        )
+        .map_err(stickslip::Error::from)
     })?;
     let (ref_s, reference) =
         timed(|| monodromy(&chain, &mut dopri_reference(ref_rtol)?, t0, &y0, t))?;
@@ -954,7 +960,13 @@ fn run_local_errors<L: FrictionLaw + Clone>(
         for c in 0..dim {
             zi[dim + c * dim + c] = 1.0;
         }
-        let local = solve(&var, &mut dopri_reference(1e-12)?, &zi, (tp, tn), &local_opts)?;
+        let local = solve(
+            &var,
+            &mut dopri_reference(1e-12)?,
+            &zi,
+            (tp, tn),
+            &local_opts,
+        )?;
         let z_loc = local.last_state().unwrap_or_default();
         let s_ref = DMatrix::from_column_slice(dim, dim, &z_loc[dim..]);
         let z_new = rv.state();
