@@ -18,7 +18,10 @@
 //! * `--krylov --law lugre`: the same on the stiff LuGre chain, every
 //!   product a one-column tangent solve through [`Rodas4Variational`] (each
 //!   RODAS4 step's factorisation), against the full monodromy and the full
-//!   shooting with the same integrator (rtol 1e-10).
+//!   shooting with the same integrator (rtol 1e-10). With `--newton-picard`
+//!   also Newton–Picard shooting
+//!   ([`stickslip::periodic::shoot_newton_picard`], `ρ = 0.5`) and its
+//!   dominant multipliers (Ritz values of the final basis), `np_*` fields.
 //!
 //! The default mode also runs the monodromy with kink stepping
 //! ([`Rodas4Variational::with_kink_stepping`]: the steps end on the `v_rel = 0`
@@ -45,6 +48,7 @@
 //! cargo run --release --example periodic_cost -- --krylov --n 300 --repeat 1
 //! cargo run --release --example periodic_cost -- --krylov --law lugre --n 30 --repeat 1
 //! cargo run --release --example periodic_cost -- --krylov --law lugre --n 30 --repeat 1 --forcing ew --diagnose
+//! cargo run --release --example periodic_cost -- --krylov --law lugre --n 30 --repeat 1 --newton-picard
 //! ```
 
 use std::f64::consts::PI;
@@ -57,9 +61,9 @@ use stickslip::integrate::{
     solve, Dopri5, Integrator, Output, Rodas4, SolveOptions, Stepper, Tolerances,
 };
 use stickslip::periodic::{
-    leading_multipliers, monodromy, shoot, shoot_krylov, ArnoldiOptions, ColumnSolve,
-    ColumnWeighting, KrylovOptions, Rodas4Variational, ShootingOptions, TangentProduct,
-    Variational,
+    leading_multipliers, monodromy, shoot, shoot_krylov, shoot_newton_picard, ArnoldiOptions,
+    ColumnSolve, ColumnWeighting, KrylovOptions, NewtonPicardOptions, NewtonPicardOrbit,
+    Rodas4Variational, ShootingOptions, TangentProduct, Variational,
 };
 use stickslip::prelude::*;
 use stickslip::system::ChainParams;
@@ -87,6 +91,9 @@ const USAGE: &str = "periodic_cost: monodromy vs plain period on a cyclic chain
   --diagnose             --krylov --law lugre: two more Arnoldi runs (Ritz
                          tolerance 1e-11; tangent rtol 1e-11) for the
                          multiplier deviation
+  --newton-picard        --krylov --law lugre: also Newton-Picard shooting
+                         (rho 0.5, default NewtonPicardOptions) with its
+                         dominant multipliers, in the same run
   --help";
 
 fn min(v: &[f64]) -> f64 {
@@ -609,6 +616,7 @@ fn run_krylov_lugre(
     repeat: usize,
     kopts: &KrylovOptions,
     diagnose: bool,
+    newton_picard: bool,
 ) -> stickslip::Result<String> {
     let law = LuGre::new(Stribeck::new(0.4, 0.3, 0.05, 2.0)?, 1e4, 100.0, 0.0)?;
     let (chain, t) = bench_chain(law, n, 0.02)?;
@@ -632,6 +640,9 @@ fn run_krylov_lugre(
     let (mut dy, mut dmu, mut lead_mod) = (f64::NAN, f64::NAN, f64::NAN);
     let mut gmres_iterations = String::new();
     let mut diagnosis = String::new();
+    let mut np_times = vec![];
+    let mut np_last: Option<Result<NewtonPicardOrbit, String>> = None;
+    let mut np_fields = String::new();
     for r in 0..repeat.max(1) {
         eprintln!("periodic_cost --krylov --law lugre: N = {n}, repeat {r}");
         let (s, _) = timed(|| {
@@ -675,6 +686,35 @@ fn run_krylov_lugre(
         arn.push(s);
         krylov_dim = lead.krylov_dim;
         lead_mod = lead.multipliers[0].norm();
+        eprintln!("  Arnoldi {s:.3} s, dimension {krylov_dim}, leading |mu| {lead_mod:.9}");
+        if newton_picard {
+            let start = Instant::now();
+            let res = shoot_newton_picard(
+                &chain,
+                &mut rv(),
+                &guess,
+                &opts,
+                &NewtonPicardOptions::new(),
+            );
+            let s = start.elapsed().as_secs_f64();
+            np_times.push(s);
+            match &res {
+                Ok(np) => eprintln!(
+                    "  Newton-Picard {s:.3} s, {} steps, {} products to the orbit, {} in all ({} sweeps), \
+                     bases {:?}, Picard rates {:?}, residuals {:?}, dominant {:?}",
+                    np.iterations,
+                    np.newton_products,
+                    np.products,
+                    np.sweeps,
+                    np.basis_sizes,
+                    np.picard_rates,
+                    np.history,
+                    &np.multipliers[..np.dominant]
+                ),
+                Err(e) => eprintln!("  Newton-Picard {s:.3} s: failed: {e}"),
+            }
+            np_last = Some(res.map_err(|e| e.to_string()));
+        }
         let (s, orbit) =
             timed(|| shoot(&chain, &mut rv(), &guess, &opts).map_err(stickslip::Error::from))?;
         shoot_full.push(s);
@@ -682,6 +722,37 @@ fn run_krylov_lugre(
         dy = max_abs_diff(&orbit.y0, &kry.y0);
         dmu = multiplier_deviation(&lead.multipliers, &orbit.floquet.multipliers);
         eprintln!("  full shooting {s:.3} s; orbit {dy:.1e}, multipliers {dmu:.1e}");
+        match &np_last {
+            Some(Ok(np)) => {
+                let dom = &np.multipliers[..np.dominant];
+                let full_outside = orbit
+                    .floquet
+                    .multipliers
+                    .iter()
+                    .filter(|m| m.norm() > 0.5)
+                    .count();
+                np_fields = format!(
+                    ", \"np_newton_steps\": {}, \"np_newton_products\": {}, \"np_products\": {}, \
+                     \"np_sweeps\": {}, \"np_basis\": {}, \"np_dominant\": {}, \
+                     \"np_full_multipliers_outside_rho\": {full_outside}, \
+                     \"np_leading_modulus\": {:.9}, \"np_orbit_difference\": {:.1e}, \
+                     \"np_multiplier_difference\": {:.1e}, \"np_vs_arnoldi\": {:.1e}",
+                    np.iterations,
+                    np.newton_products,
+                    np.products,
+                    np.sweeps,
+                    np.basis_sizes.last().copied().unwrap_or(0),
+                    np.dominant,
+                    dom.first().map_or(f64::NAN, |m| m.norm()),
+                    max_abs_diff(&orbit.y0, &np.y0),
+                    multiplier_deviation(dom, &orbit.floquet.multipliers),
+                    multiplier_deviation(&lead.multipliers, dom),
+                );
+                eprintln!("  Newton-Picard vs full{np_fields}");
+            }
+            Some(Err(e)) => np_fields = format!(", \"np_error\": {:?}", e),
+            None => {}
+        }
         if diagnose && r == 0 {
             // the multiplier deviation: Ritz tolerance 100x tighter, or the
             // tangent solves 10x tighter (same orbit, same Krylov start)
@@ -725,6 +796,16 @@ fn run_krylov_lugre(
         min(&arn),
         min(&shoot_full),
     );
+    if newton_picard {
+        let t_np = min(&np_times);
+        np_fields = format!(
+            ", \"np_s\": {t_np:.6}, \"np_ratio\": {:.1}, \"np_over_full_shooting\": {:.3}, \
+             \"np_over_krylov_and_arnoldi\": {:.3}{np_fields}",
+            t_np / p,
+            t_np / sf,
+            t_np / (k + a)
+        );
+    }
     Ok(format!(
         "{{\"example\": \"periodic_cost\", \"mode\": \"krylov\", \"law\": \"lugre\", \
          \"integrator\": \"Rodas4Variational\", \"blades\": {n}, \"state_dim\": {}, \
@@ -736,7 +817,7 @@ fn run_krylov_lugre(
          \"arnoldi_dim\": {krylov_dim}, \"leading_modulus\": {lead_mod:.9}, \
          \"krylov_shooting_over_full_shooting\": {:.3}, \
          \"krylov_orbit_and_arnoldi_over_full_monodromy\": {:.3}, \
-         \"orbit_difference\": {dy:.1e}, \"multiplier_difference\": {dmu:.1e}, \"forcing\": \"{:?}\", \"gmres_iterations\": {gmres_iterations}{diagnosis}}}",
+         \"orbit_difference\": {dy:.1e}, \"multiplier_difference\": {dmu:.1e}, \"forcing\": \"{:?}\", \"gmres_iterations\": {gmres_iterations}{diagnosis}{np_fields}}}",
         chain.dim(),
         f / p,
         sf / p,
@@ -756,6 +837,7 @@ fn main() -> ExitCode {
     let mut profile = None;
     let mut kinks = false;
     let mut diagnose = false;
+    let mut newton_picard = false;
     let mut kopts = KrylovOptions::new();
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
@@ -780,6 +862,7 @@ fn main() -> ExitCode {
             "--krylov" => krylov = true,
             "--kinks" => kinks = true,
             "--diagnose" => diagnose = true,
+            "--newton-picard" => newton_picard = true,
             "--forcing" => match args.next().as_deref().map(|f| match f {
                 "ew" => KrylovOptions::new().eisenstat_walker(0.9, 0.9),
                 _ => f
@@ -848,7 +931,7 @@ fn main() -> ExitCode {
                 arctangent_law().and_then(|law| run_profile(law, n, how))
             }
         } else if krylov && lugre {
-            run_krylov_lugre(n, repeat, &kopts, diagnose)
+            run_krylov_lugre(n, repeat, &kopts, diagnose, newton_picard)
         } else if krylov {
             run_krylov(n, repeat, &kopts)
         } else if lugre {

@@ -244,7 +244,7 @@ impl<S: OdeJacobian + ?Sized> OdeSystem for Tangent<'_, S> {
 
 /// `(φ(y₀), M v)` over `[t0, t0 + span]` into `y_end`, `mv`.
 #[allow(clippy::too_many_arguments)]
-fn tangent_flow<'v, S, I>(
+pub(super) fn tangent_flow<'v, S, I>(
     tan: &Tangent<'v, S>,
     integ: &mut I,
     t0: f64,
@@ -278,15 +278,15 @@ where
     Ok(())
 }
 
-fn dot(a: &[f64], b: &[f64]) -> f64 {
+pub(super) fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
-fn norm2(a: &[f64]) -> f64 {
+pub(super) fn norm2(a: &[f64]) -> f64 {
     dot(a, a).sqrt()
 }
 
-fn check_basis(what: &'static str, m: usize, n: usize) -> Result<()> {
+pub(super) fn check_basis(what: &'static str, m: usize, n: usize) -> Result<()> {
     let entries = (m as f64 + 1.0) * n as f64;
     if entries > MAX_BASIS_ENTRIES as f64 {
         return Err(Error::TooLarge {

@@ -1420,3 +1420,10 @@ pub use krylov::{
     arnoldi, leading_multipliers, shoot_krylov, ArnoldiOptions, ForcingTerm, KrylovOptions,
     KrylovOrbit, LeadingMultipliers, Tangent, TangentProduct, MAX_KRYLOV_DIM,
 };
+
+// ---------------------------------------------------------------------------
+// Newton–Picard shooting (Newton on the dominant subspace, Picard on the
+// complement, subspace iteration recycling the products):
+// src/periodic/newton_picard.rs.
+pub mod newton_picard;
+pub use newton_picard::{shoot_newton_picard, NewtonPicardOptions, NewtonPicardOrbit};
