@@ -662,6 +662,80 @@ fn run_krylov_lugre(
             "  plain {:.3} s; full monodromy {s:.3} s",
             plain[plain.len() - 1]
         );
+        if newton_picard {
+            let start = Instant::now();
+            // Picard converges linearly (rate <= rho per step): more steps
+            // than Newton's 30 are allowed; the product budget bounds it
+            let res = NewtonPicardOptions::new().max_products(1200).and_then(|o| {
+                shoot_newton_picard(
+                    &chain,
+                    &mut rv(),
+                    &guess,
+                    &opts.clone().max_iterations(120),
+                    &o,
+                )
+                .map_err(|f| {
+                    eprintln!("  Newton-Picard failed, residual history {:?}", f.history);
+                    f.error
+                })
+            });
+            let s = start.elapsed().as_secs_f64();
+            np_times.push(s);
+            match &res {
+                Ok(np) => eprintln!(
+                    "  Newton-Picard {s:.3} s, {} steps, {} products to the orbit, {} in all ({} sweeps), \
+                     bases {:?}, Picard rates {:?}, residuals {:?}, dominant {:?}, residuals of the dominant {:?}",
+                    np.iterations,
+                    np.newton_products,
+                    np.products,
+                    np.sweeps,
+                    np.basis_sizes,
+                    np.picard_rates,
+                    np.history,
+                    &np.multipliers[..np.dominant],
+                    &np.residuals[..np.dominant]
+                ),
+                Err(e) => eprintln!("  Newton-Picard {s:.3} s: failed: {e}"),
+            }
+            np_last = Some(res.map_err(|e| e.to_string()));
+        }
+        if let Some(Ok(np)) = &np_last {
+            // an independent check at the Newton-Picard orbit: its full
+            // monodromy (90 columns, Schur eigenvalues), the residual by a
+            // plain RODAS4 period at rtol 1e-11, and the distance bound
+            // ‖(M − I)⁻¹‖∞ ‖R‖∞ to the true zero
+            let (s, m) = timed(|| monodromy(&chain, &mut rv(), t0, &np.y0, t))?;
+            let fl = stickslip::periodic::Floquet::from_monodromy(&m.monodromy)?;
+            let dim = chain.dim();
+            let inv = (&m.monodromy - nalgebra::DMatrix::<f64>::identity(dim, dim))
+                .try_inverse()
+                .map(|a| {
+                    (0..dim)
+                        .map(|i| a.row(i).iter().map(|v| v.abs()).sum::<f64>())
+                        .fold(0.0f64, f64::max)
+                })
+                .unwrap_or(f64::NAN);
+            let tight = solve(
+                &chain,
+                &mut Rodas4::new(Tolerances::new(1e-11, 1e-13)?),
+                &np.y0,
+                (t0, t0 + t),
+                &final_only,
+            )?;
+            let r_tight = tight
+                .last_state()
+                .map_or(f64::NAN, |z| max_abs_diff(z, &np.y0));
+            let dom = &np.multipliers[..np.dominant];
+            let outside = fl.multipliers.iter().filter(|m| m.norm() > 0.5).count();
+            eprintln!(
+                "  full monodromy at the Newton-Picard orbit {s:.3} s: leading |mu| {:.9}, {outside} outside 0.5, \
+                 Ritz vs Schur {:.1e}, ||(M-I)^-1||inf {inv:.3}, residual at rtol 1e-11 {r_tight:.1e}, \
+                 multipliers outside 0.5 {:?}",
+                fl.max_modulus(),
+                multiplier_deviation(dom, &fl.multipliers),
+                &fl.multipliers[..outside.min(fl.multipliers.len())]
+            );
+        }
         let (s, kry) = timed(|| {
             shoot_krylov(&chain, &mut rv(), &guess, &opts, kopts).map_err(stickslip::Error::from)
         })?;
@@ -687,34 +761,6 @@ fn run_krylov_lugre(
         krylov_dim = lead.krylov_dim;
         lead_mod = lead.multipliers[0].norm();
         eprintln!("  Arnoldi {s:.3} s, dimension {krylov_dim}, leading |mu| {lead_mod:.9}");
-        if newton_picard {
-            let start = Instant::now();
-            let res = shoot_newton_picard(
-                &chain,
-                &mut rv(),
-                &guess,
-                &opts,
-                &NewtonPicardOptions::new(),
-            );
-            let s = start.elapsed().as_secs_f64();
-            np_times.push(s);
-            match &res {
-                Ok(np) => eprintln!(
-                    "  Newton-Picard {s:.3} s, {} steps, {} products to the orbit, {} in all ({} sweeps), \
-                     bases {:?}, Picard rates {:?}, residuals {:?}, dominant {:?}",
-                    np.iterations,
-                    np.newton_products,
-                    np.products,
-                    np.sweeps,
-                    np.basis_sizes,
-                    np.picard_rates,
-                    np.history,
-                    &np.multipliers[..np.dominant]
-                ),
-                Err(e) => eprintln!("  Newton-Picard {s:.3} s: failed: {e}"),
-            }
-            np_last = Some(res.map_err(|e| e.to_string()));
-        }
         let (s, orbit) =
             timed(|| shoot(&chain, &mut rv(), &guess, &opts).map_err(stickslip::Error::from))?;
         shoot_full.push(s);

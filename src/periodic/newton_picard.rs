@@ -499,8 +499,8 @@ where
         if p > 0 {
             w.push(std::mem::take(&mut mv0));
         }
-        for j in 1..p {
-            match flow!(&y, &basis[j]) {
+        for v in basis.iter().skip(1) {
+            match flow!(&y, v) {
                 Ok((_, m)) => w.push(m),
                 Err(e) => return Err(fail(e, history, y)),
             }
