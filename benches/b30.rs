@@ -1,5 +1,6 @@
 //! Criterion benches of the B30 case (docs/performance.md): the right-hand
-//! side, the Jacobian (dense, block and chain form), the block and chain-form
+//! side, the Jacobian (dense, block and chain form), the Rosenbrock step
+//! start (`F`, `F(t + δ)` and the chain form, separately and fused), the block and chain-form
 //! factorisations and the solve,
 //! one implicit step (block and dense linear algebra; Rodas5P and the
 //! Rosenbrock-W method Ros34pw2 with a fresh and a reused factorisation),
@@ -110,6 +111,26 @@ fn kernel(c: &mut Criterion) {
     let mut rows = ChainJacobian::with_structure(sys.jacobian_structure()).expect("chain");
     g.bench_function("jacobian_chain", |b| {
         b.iter(|| sys.chain_jacobian(black_box(t), black_box(&y), &mut rows))
+    });
+    // the step start: F and the chain form separately, and fused (each
+    // contact's law once, one exp for g and g')
+    // the Rosenbrock step start: F(t, y), F(t + δ, y) for ∂F/∂t and the chain
+    // form one after the other, and fused (each contact's law once, one exp
+    // for g and g')
+    let t1 = t + 1.5e-8;
+    let mut dy1 = dy.clone();
+    g.bench_function("step_start_separate", |b| {
+        b.iter(|| {
+            sys.rhs(black_box(t), black_box(&y), &mut dy);
+            sys.rhs(black_box(t1), black_box(&y), &mut dy1);
+            sys.chain_jacobian(black_box(t), black_box(&y), &mut rows)
+        })
+    });
+    g.bench_function("step_start_fused", |b| {
+        b.iter(|| {
+            let later = Some((black_box(t1), &mut dy1[..]));
+            sys.rhs_and_chain_jacobian(black_box(t), black_box(&y), &mut dy, &mut rows, later)
+        })
     });
     sys.chain_jacobian(t, &y, &mut rows);
     let mut chain_lu = BlockTridiagonalLu::new(rows.structure()).expect("lu");

@@ -32,7 +32,10 @@
 //! (`OdeJacobian::chain_jacobian`) from the integrators, so that they build
 //! the block store and condense it after a pattern check (the path before the
 //! chain form, for before/after ratios in one build); the default `chain`
-//! condenses straight from the chain form. Same steps, same bits.
+//! condenses straight from the chain form and evaluates `F` and `J` of each
+//! step start in one pass (`OdeJacobian::rhs_and_chain_jacobian`);
+//! `chain-unfused` evaluates them one after the other (the path before that
+//! fusion). Same steps, same bits.
 //!
 //! `--reversals` (with `--integrator rodas4|rodas5p`, any `--n`) steps the
 //! chain one accepted step at a time and counts, per step, the contacts
@@ -46,7 +49,9 @@ use std::time::Instant;
 
 use stickslip::integrate::{JacobianReuse, LinearSolver, Rodas5p, Ros34pw2, Stats, StepController};
 use stickslip::prelude::*;
-use stickslip::system::{BlockTridiagonal, Chain, ChainParams, CyclicChain, JacobianStructure};
+use stickslip::system::{
+    BlockTridiagonal, Chain, ChainJacobian, ChainParams, CyclicChain, JacobianStructure,
+};
 
 /// Command line of the example.
 #[derive(Debug, Clone)]
@@ -63,12 +68,23 @@ struct Args {
     mechanical: bool,
     /// `ros34pw2`: Jacobian reuse policy (`--jac-age`, `--h-ratio`).
     reuse: JacobianReuse,
-    /// `--jacobian blocks`: hide the chain form (the block store path).
-    blocks_only: bool,
+    /// `--jacobian`: the Jacobian path offered to the integrators.
+    jacobian: JacobianPath,
     /// `--reversals`: count the velocity reversals per step.
     reversals: bool,
     /// `--controller`: step-size controller of rodas4, rodas4-dense and rodas5p.
     controller: StepController,
+}
+
+/// The Jacobian path `--jacobian` offers the integrators.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum JacobianPath {
+    /// The chain form, `F` and `J` of the step start in one pass (default).
+    Chain,
+    /// The chain form, `F` and `J` of the step start one after the other.
+    ChainUnfused,
+    /// The block store (the chain form hidden).
+    Blocks,
 }
 
 const USAGE: &str = "b30: the B30 benchmark (cyclic LuGre chain) as one JSON line
@@ -76,7 +92,8 @@ const USAGE: &str = "b30: the B30 benchmark (cyclic LuGre chain) as one JSON lin
 usage: b30 [--integrator rodas4|rodas4-dense|rodas5p|ros34pw2|dopri5] [--rtol R] [--atol A]
            [--n N] [--t-end T] [--omega W] [--repeat K] [--no-state] [--mechanical]
            [--jac-age A] [--h-ratio Q]   (ros34pw2: Jacobian reuse policy)
-           [--jacobian chain|blocks]     (blocks: the block store path, for comparisons)
+           [--jacobian chain|chain-unfused|blocks]   (the paths before the fused step
+                                         start and the chain form, for comparisons)
            [--reversals]                 (velocity reversals per step; rodas4|rodas5p)
            [--controller standard|predictive|pi]   (step-size controller; rodas4|rodas5p)
        b30 --sweep K [--t-end T]      (feature `parallel`: K runs, 1 thread vs all)
@@ -96,7 +113,7 @@ fn parse() -> Result<Option<Args>, String> {
         sweep: 0,
         mechanical: false,
         reuse: JacobianReuse::default(),
-        blocks_only: false,
+        jacobian: JacobianPath::Chain,
         reversals: false,
         controller: StepController::default(),
     };
@@ -137,10 +154,15 @@ fn parse() -> Result<Option<Args>, String> {
                 }
             }
             "--jacobian" => {
-                a.blocks_only = match value("--jacobian")?.as_str() {
-                    "chain" => false,
-                    "blocks" => true,
-                    other => return Err(format!("--jacobian: 'chain' or 'blocks', not '{other}'")),
+                a.jacobian = match value("--jacobian")?.as_str() {
+                    "chain" => JacobianPath::Chain,
+                    "chain-unfused" => JacobianPath::ChainUnfused,
+                    "blocks" => JacobianPath::Blocks,
+                    other => {
+                        return Err(format!(
+                            "--jacobian: 'chain', 'chain-unfused' or 'blocks', not '{other}'"
+                        ))
+                    }
                 }
             }
             other => return Err(format!("unknown argument '{other}'\n\n{USAGE}")),
@@ -270,15 +292,21 @@ fn main() -> ExitCode {
         if a.reversals {
             return reversals(&Chain::cyclic(a.n, law, wave, params)?, &a);
         }
-        match (a.n == 30, a.blocks_only) {
+        use JacobianPath::{Blocks, Chain as Fused, ChainUnfused};
+        match (a.n == 30, a.jacobian) {
             // the compile-time size of the issue's case
-            (true, false) => run_all(&CyclicChain::<30, _, _>::uniform(law, wave, params)?, &a),
-            (true, true) => run_all(
+            (true, Fused) => run_all(&CyclicChain::<30, _, _>::uniform(law, wave, params)?, &a),
+            (true, ChainUnfused) => run_all(
+                &Unfused(CyclicChain::<30, _, _>::uniform(law, wave, params)?),
+                &a,
+            ),
+            (true, Blocks) => run_all(
                 &BlocksOnly(CyclicChain::<30, _, _>::uniform(law, wave, params)?),
                 &a,
             ),
-            (false, false) => run_all(&Chain::cyclic(a.n, law, wave, params)?, &a),
-            (false, true) => run_all(&BlocksOnly(Chain::cyclic(a.n, law, wave, params)?), &a),
+            (false, Fused) => run_all(&Chain::cyclic(a.n, law, wave, params)?, &a),
+            (false, ChainUnfused) => run_all(&Unfused(Chain::cyclic(a.n, law, wave, params)?), &a),
+            (false, Blocks) => run_all(&BlocksOnly(Chain::cyclic(a.n, law, wave, params)?), &a),
         }
     })();
     match result {
@@ -418,6 +446,44 @@ impl<S: OdeJacobian> OdeJacobian for BlocksOnly<S> {
     }
     fn block_jacobian(&self, t: f64, y: &[f64], jac: &mut BlockTridiagonal) -> bool {
         self.0.block_jacobian(t, y, jac)
+    }
+}
+
+/// A system with the chain form but not the fused right-hand side and
+/// Jacobian (`--jacobian chain-unfused`): `rhs_and_chain_jacobian` left at the
+/// default, which calls `rhs` and `chain_jacobian` one after the other.
+struct Unfused<S>(S);
+
+impl<S: OdeJacobian> OdeSystem for Unfused<S> {
+    fn dim(&self) -> usize {
+        self.0.dim()
+    }
+    fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
+        self.0.rhs(t, y, dy)
+    }
+    fn rest_state(&self) -> Vec<f64> {
+        self.0.rest_state()
+    }
+    fn next_kink(&self, t: f64) -> Option<f64> {
+        self.0.next_kink(t)
+    }
+    fn period(&self) -> Option<f64> {
+        self.0.period()
+    }
+}
+
+impl<S: OdeJacobian> OdeJacobian for Unfused<S> {
+    fn jacobian(&self, t: f64, y: &[f64], jac: &mut nalgebra::DMatrix<f64>) {
+        self.0.jacobian(t, y, jac)
+    }
+    fn jacobian_structure(&self) -> JacobianStructure {
+        self.0.jacobian_structure()
+    }
+    fn block_jacobian(&self, t: f64, y: &[f64], jac: &mut BlockTridiagonal) -> bool {
+        self.0.block_jacobian(t, y, jac)
+    }
+    fn chain_jacobian(&self, t: f64, y: &[f64], jac: &mut ChainJacobian) -> bool {
+        self.0.chain_jacobian(t, y, jac)
     }
 }
 

@@ -5,7 +5,7 @@
 use nalgebra::DMatrix;
 use stickslip::integrate::{LinearSolver, Rodas4, Rodas5p};
 use stickslip::prelude::*;
-use stickslip::system::{BlockTridiagonal, Chain, ChainJacobian, JacobianStructure};
+use stickslip::system::{BlockTridiagonal, Chain, ChainJacobian, JacobianStructure, Topology};
 
 fn b30(n: usize) -> Result<Chain<LuGre, RampedHalfSine>> {
     let law = LuGre::new(Stribeck::new(0.4, 0.3, 0.01, 2.0)?, 1e4, 100.0, 0.0)?;
@@ -338,6 +338,200 @@ fn rodas4_and_rodas5p_on_the_chain_form_take_the_block_path_steps_bit_for_bit() 
     );
     for (x, z) in ya.iter().zip(yb) {
         assert_eq!(x.to_bits(), z.to_bits(), "{x} vs {z}");
+    }
+    Ok(())
+}
+
+#[test]
+fn fused_right_hand_side_and_chain_form_equal_the_separate_ones_bit_for_bit() -> Result<()> {
+    // `rhs_and_chain_jacobian` (one law evaluation per contact) against `rhs`
+    // (at t and t₁) and `chain_jacobian` called separately, at a state with contacts on
+    // both sides of the kink v_rel = 0 and in gross sliding (|v_rel| ≫ v_S)
+    fn check<S: OdeJacobian>(sys: &S) {
+        let n = sys.dim();
+        for t in [0.0, 0.3, 7.9] {
+            let y: Vec<f64> = (0..n)
+                .map(|k| 0.01 * ((k * 7 % 11) as f64 - 5.0) * (1.0 + t))
+                .collect();
+            let mut fused = ChainJacobian::with_structure(sys.jacobian_structure()).expect("chain");
+            let mut alone = fused.clone();
+            let (mut f1, mut f2) = (vec![f64::NAN; n], vec![f64::NAN; n]);
+            // F(t₁, y) of the forward difference of ∂F/∂t, t₁ = t + δ
+            let t1 = t + 1.5e-8;
+            let (mut g1, mut g2) = (vec![f64::NAN; n], vec![f64::NAN; n]);
+            assert!(sys.rhs_and_chain_jacobian(t, &y, &mut f1, &mut fused, Some((t1, &mut g1))));
+            sys.rhs(t, &y, &mut f2);
+            sys.rhs(t1, &y, &mut g2);
+            assert!(sys.chain_jacobian(t, &y, &mut alone));
+            for (x, z) in f1.iter().zip(&f2).chain(g1.iter().zip(&g2)) {
+                assert_eq!(x.to_bits(), z.to_bits(), "F: {x} vs {z}");
+            }
+            // without the second time: the same F and J
+            let mut fused2 = alone.clone();
+            let mut f3 = vec![f64::NAN; n];
+            assert!(sys.rhs_and_chain_jacobian(t, &y, &mut f3, &mut fused2, None));
+            assert_eq!(f3, f2);
+            assert_eq!(fused2, fused);
+            let mut ba = BlockTridiagonal::with_structure(sys.jacobian_structure()).expect("b");
+            let mut bb = ba.clone();
+            fused.write_blocks(&mut ba).expect("structure");
+            alone.write_blocks(&mut bb).expect("structure");
+            for (x, z) in ba.to_dense().iter().zip(bb.to_dense().iter()) {
+                assert_eq!(x.to_bits(), z.to_bits(), "J: {x} vs {z}");
+            }
+        }
+        // another structure: F is still written, the chain form is refused
+        let mut other = match sys.jacobian_structure() {
+            JacobianStructure::BlockTridiagonal { block, blocks, .. } => {
+                ChainJacobian::new(block, blocks + 1, false).expect("size")
+            }
+            _ => unreachable!("a chain"),
+        };
+        let y = vec![0.01; n];
+        let (mut f1, mut f2) = (vec![f64::NAN; n], vec![0.0; n]);
+        let (mut g1, mut g2) = (vec![f64::NAN; n], vec![0.0; n]);
+        assert!(!sys.rhs_and_chain_jacobian(0.1, &y, &mut f1, &mut other, Some((0.2, &mut g1))));
+        sys.rhs(0.1, &y, &mut f2);
+        sys.rhs(0.2, &y, &mut g2);
+        assert_eq!((f1, g1), (f2, g2));
+    }
+    on_small_chains!(check);
+    check(&b30_fixed()?);
+    check(&b30(7)?);
+    // velocity-dependent micro-damping (a second exp per contact) and a boxed law
+    let vd = LuGre::new(Stribeck::new(0.4, 0.3, 0.01, 2.0)?, 1e4, 100.0, 0.2)?
+        .with_micro_damping(MicroDamping::VelocityDependent { v_d: 0.02 })?;
+    let p = ChainParams::default();
+    check(&Chain::cyclic(5, vd, Zero, p)?);
+    let boxed: Vec<Box<dyn FrictionLaw>> = (0..5).map(|_| Box::new(vd) as _).collect();
+    let (ones, zeros) = (vec![1.0; 5], vec![0.0; 5]);
+    let loads = vec![p.normal_load; 5];
+    check(&Chain::new(
+        Topology::Cyclic,
+        boxed,
+        loads,
+        ones,
+        zeros,
+        p.damping,
+        Zero,
+    )?);
+    Ok(())
+}
+
+/// B30 with the chain form but not the fused right-hand side and Jacobian:
+/// the step start evaluates `F` and `J` separately.
+struct NotFused<'a, S>(&'a S);
+
+impl<S: OdeJacobian> OdeSystem for NotFused<'_, S> {
+    fn dim(&self) -> usize {
+        self.0.dim()
+    }
+    fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
+        self.0.rhs(t, y, dy)
+    }
+    fn next_kink(&self, t: f64) -> Option<f64> {
+        self.0.next_kink(t)
+    }
+    fn period(&self) -> Option<f64> {
+        self.0.period()
+    }
+}
+
+impl<S: OdeJacobian> OdeJacobian for NotFused<'_, S> {
+    fn jacobian(&self, t: f64, y: &[f64], jac: &mut DMatrix<f64>) {
+        self.0.jacobian(t, y, jac)
+    }
+    fn jacobian_structure(&self) -> JacobianStructure {
+        self.0.jacobian_structure()
+    }
+    fn block_jacobian(&self, t: f64, y: &[f64], jac: &mut BlockTridiagonal) -> bool {
+        self.0.block_jacobian(t, y, jac)
+    }
+    fn chain_jacobian(&self, t: f64, y: &[f64], jac: &mut ChainJacobian) -> bool {
+        self.0.chain_jacobian(t, y, jac)
+    }
+}
+
+#[test]
+fn rodas4_with_the_fused_step_start_takes_the_separate_steps_bit_for_bit() -> Result<()> {
+    let sys = b30_fixed()?;
+    let tol = Tolerances::new(1e-5, 1e-8)?;
+    let y0 = sys.rest_state();
+    let span = (0.0, 6.0);
+    let mut fused = Rodas4::new(tol);
+    let a = solve(
+        &sys,
+        &mut fused,
+        &y0,
+        span,
+        &SolveOptions::new(Output::Final),
+    )?;
+    let mut alone = Rodas4::new(tol);
+    let b = solve(
+        &NotFused(&sys),
+        &mut alone,
+        &y0,
+        span,
+        &SolveOptions::new(Output::Final),
+    )?;
+    let (sa, sb) = (fused.stats(), alone.stats());
+    assert!(sa.accepted > 100 && sa.rejected > 0, "{sa:?}");
+    assert_eq!(sa, sb);
+    let (ya, yb) = (
+        a.last_state().expect("state"),
+        b.last_state().expect("state"),
+    );
+    for (x, z) in ya.iter().zip(yb) {
+        assert_eq!(x.to_bits(), z.to_bits(), "{x} vs {z}");
+    }
+    // Rodas5P, and fixed steps shorter than 2δ (δ ≈ 1e-7 at t = 50): there
+    // the forward difference of the step start is not the one the step uses
+    let mut fused = Rodas5p::new(tol);
+    let a = solve(
+        &sys,
+        &mut fused,
+        &y0,
+        span,
+        &SolveOptions::new(Output::Final),
+    )?;
+    let mut alone = Rodas5p::new(tol);
+    let b = solve(
+        &NotFused(&sys),
+        &mut alone,
+        &y0,
+        span,
+        &SolveOptions::new(Output::Final),
+    )?;
+    assert_eq!(fused.stats(), alone.stats());
+    assert_eq!(a.last_state(), b.last_state());
+    let y50 = moving_state(&sys, 50.0);
+    for h in [1e-8, 1e-3] {
+        let span = (50.0, 50.0 + 20.0 * h);
+        let mut fused = Rodas4::fixed_step(h)?;
+        let a = solve(
+            &sys,
+            &mut fused,
+            &y50,
+            span,
+            &SolveOptions::new(Output::Final),
+        )?;
+        let mut alone = Rodas4::fixed_step(h)?;
+        let b = solve(
+            &NotFused(&sys),
+            &mut alone,
+            &y50,
+            span,
+            &SolveOptions::new(Output::Final),
+        )?;
+        assert_eq!(fused.stats(), alone.stats());
+        assert!(fused.stats().accepted >= 20);
+        let (ya, yb) = (
+            a.last_state().expect("state"),
+            b.last_state().expect("state"),
+        );
+        for (x, z) in ya.iter().zip(yb) {
+            assert_eq!(x.to_bits(), z.to_bits(), "h = {h}: {x} vs {z}");
+        }
     }
     Ok(())
 }

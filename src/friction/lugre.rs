@@ -157,6 +157,27 @@ impl LuGre {
     fn rate(&self, v: f64, z: f64, g: f64) -> f64 {
         v - self.sigma0 * v.abs() * z / g
     }
+
+    /// The partials at `c` given `g(v)`, `g'(v)`, `ż` and `(σ1(v), dσ1/dv)` there.
+    #[inline]
+    fn partials_given(
+        &self,
+        c: &ContactState,
+        (g, dg): (f64, f64),
+        zdot: f64,
+        (s1, ds1): (f64, f64),
+    ) -> Partials {
+        let v = c.v_rel;
+        // ż = v − σ0 |v| z / g  ⇒  ∂ż/∂v = 1 − σ0 z (sign(v)·g − |v|·g') / g²
+        let dzdot_dv = 1.0 - self.sigma0 * c.z * (sign0(v) * g - v.abs() * dg) / (g * g);
+        let dzdot_dz = -self.sigma0 * v.abs() / g;
+        Partials {
+            df_dv: ds1 * zdot + s1 * dzdot_dv + self.sigma2,
+            df_dz: self.sigma0 + s1 * dzdot_dz,
+            dzdot_dv,
+            dzdot_dz,
+        }
+    }
 }
 
 impl FrictionLaw for LuGre {
@@ -170,19 +191,9 @@ impl FrictionLaw for LuGre {
 
     #[inline]
     fn partials(&self, c: &ContactState) -> Partials {
-        let v = c.v_rel;
-        let (g, dg) = self.g.value_and_slope(v);
-        let zdot = self.rate(v, c.z, g);
-        // ż = v − σ0 |v| z / g  ⇒  ∂ż/∂v = 1 − σ0 z (sign(v)·g − |v|·g') / g²
-        let dzdot_dv = 1.0 - self.sigma0 * c.z * (sign0(v) * g - v.abs() * dg) / (g * g);
-        let dzdot_dz = -self.sigma0 * v.abs() / g;
-        let (s1, ds1) = self.sigma1_at(v);
-        Partials {
-            df_dv: ds1 * zdot + s1 * dzdot_dv + self.sigma2,
-            df_dz: self.sigma0 + s1 * dzdot_dz,
-            dzdot_dv,
-            dzdot_dz,
-        }
+        let (g, dg) = self.g.value_and_slope(c.v_rel);
+        let zdot = self.rate(c.v_rel, c.z, g);
+        self.partials_given(c, (g, dg), zdot, self.sigma1_at(c.v_rel))
     }
 
     fn static_coefficient(&self) -> f64 {
@@ -205,6 +216,17 @@ impl FrictionLaw for LuGre {
         let zdot = self.rate(c.v_rel, c.z, g);
         let (s1, _) = self.sigma1_at(c.v_rel);
         (self.sigma0 * c.z + s1 * zdot + self.sigma2 * c.v_rel, zdot)
+    }
+
+    /// One `exp` for `g(v)` and `g'(v)`: the same values as
+    /// `coefficient_and_rate` and `partials` (which evaluate `g` the same way).
+    #[inline]
+    fn coefficient_rate_and_partials(&self, c: &ContactState) -> (f64, f64, Partials) {
+        let (g, dg) = self.g.value_and_slope(c.v_rel);
+        let zdot = self.rate(c.v_rel, c.z, g);
+        let s1 = self.sigma1_at(c.v_rel);
+        let f = self.sigma0 * c.z + s1.0 * zdot + self.sigma2 * c.v_rel;
+        (f, zdot, self.partials_given(c, (g, dg), zdot, s1))
     }
 
     #[inline]

@@ -308,6 +308,27 @@ pub trait FrictionLaw: Debug + Send + Sync {
         (self.coefficient(c), self.state_rate(c))
     }
 
+    /// `(coefficient, state_rate, partials)` together: what a right-hand side
+    /// and its Jacobian at the same state need per contact (the Rosenbrock
+    /// step start). The values are those of [`Self::coefficient_and_rate`] and
+    /// [`Self::partials`], bit for bit; laws whose three share work (LuGre
+    /// evaluates `g(v)` and `g'(v)` with one `exp`) override it.
+    ///
+    /// ```
+    /// use stickslip::friction::{ContactState, FrictionLaw, LuGre, Stribeck};
+    /// let law = LuGre::new(Stribeck::new(0.4, 0.3, 0.01, 2.0)?, 1e4, 100.0, 0.0)?;
+    /// let c = ContactState::sliding(0.004).with_z(2e-5);
+    /// let (f, zdot, p) = law.coefficient_rate_and_partials(&c);
+    /// assert_eq!((f, zdot), law.coefficient_and_rate(&c));
+    /// assert_eq!(p, law.partials(&c));
+    /// # Ok::<(), stickslip::Error>(())
+    /// ```
+    #[inline]
+    fn coefficient_rate_and_partials(&self, c: &ContactState) -> (f64, f64, Partials) {
+        let (f, zdot) = self.coefficient_and_rate(c);
+        (f, zdot, self.partials(c))
+    }
+
     /// Internal state in steady sliding at constant `v_rel` (zero for laws without one).
     fn steady_state(&self, v_rel: f64) -> f64 {
         let _ = v_rel;
@@ -416,6 +437,9 @@ impl<L: FrictionLaw + ?Sized> FrictionLaw for Box<L> {
     }
     fn coefficient_and_rate(&self, c: &ContactState) -> (f64, f64) {
         (**self).coefficient_and_rate(c)
+    }
+    fn coefficient_rate_and_partials(&self, c: &ContactState) -> (f64, f64, Partials) {
+        (**self).coefficient_rate_and_partials(c)
     }
     fn steady_state(&self, v_rel: f64) -> f64 {
         (**self).steady_state(v_rel)

@@ -167,25 +167,25 @@ impl Condensed {
             let mut big = r
                 .x_x
                 .abs()
-                .max(r.x_v.abs())
-                .max(r.v_x.abs())
-                .max(r.v_v.abs());
+                .fmax(r.x_v.abs())
+                .fmax(r.v_x.abs())
+                .fmax(r.v_v.abs());
             if up {
-                big = big.max(r.v_xn.abs()).max(r.v_vn.abs());
+                big = big.fmax(r.v_xn.abs()).fmax(r.v_vn.abs());
             }
             if lo {
-                big = big.max(r.v_xp.abs()).max(r.v_vp.abs());
+                big = big.fmax(r.v_xp.abs()).fmax(r.v_vp.abs());
             }
             if Z3 {
-                big = big.max(r.v_z.abs()).max(r.z_v.abs()).max(r.z_z.abs());
+                big = big.fmax(r.v_z.abs()).fmax(r.z_v.abs()).fmax(r.z_z.abs());
                 if up {
-                    big = big.max(r.z_vn.abs());
+                    big = big.fmax(r.z_vn.abs());
                 }
                 if lo {
-                    big = big.max(r.v_zp.abs());
+                    big = big.fmax(r.v_zp.abs());
                 }
             }
-            scale = scale.max(big);
+            scale = scale.fmax(big);
             let d00 = shift - r.x_x;
             if d00 == 0.0 || !d00.is_finite() {
                 return false;
@@ -248,14 +248,14 @@ impl Condensed {
                     ci -= r.v_z * body.tu;
                 }
             }
-            growth = growth.max(ai.abs()).max(di.abs()).max(ci.abs());
+            growth = growth.fmax(ai.abs()).fmax(di.abs()).fmax(ci.abs());
             if i == m {
                 // the border row (cyclic)
                 (hb, ab, db) = (ci, ai, di);
                 break;
             }
             let piv = if i == 0 { di } else { di - ai * w_prev };
-            growth = growth.max(piv.abs());
+            growth = growth.fmax(piv.abs());
             if piv == 0.0 || !piv.is_finite() {
                 return false;
             }
@@ -284,13 +284,33 @@ impl Condensed {
                 s -= h * body.g;
                 h = -h * body.w;
             }
-            growth = growth.max(s.abs());
+            growth = growth.fmax(s.abs());
             if s == 0.0 || !s.is_finite() {
                 return false;
             }
             self.sinv = 1.0 / s;
         }
         growth.is_finite() && growth <= GROWTH_LIMIT * scale
+    }
+}
+
+/// The larger of two floats as one `maxsd`: `a` unless `b > a`. Unlike
+/// [`f64::max`] (a NaN check and a blend) a NaN `a` is kept; in
+/// [`Condensed::factor_b`] the accumulators start from a finite value, so a
+/// NaN entry is ignored as by `f64::max` (its pivot then fails the finiteness
+/// test), and the scale and growth of finite entries are the same numbers.
+trait FastMax {
+    fn fmax(self, b: f64) -> f64;
+}
+
+impl FastMax for f64 {
+    #[inline(always)]
+    fn fmax(self, b: f64) -> f64 {
+        if b > self {
+            b
+        } else {
+            self
+        }
     }
 }
 

@@ -212,6 +212,94 @@ pub trait RosenbrockMethod: sealed::Sealed + Debug + Clone + Copy + Send + Sync 
     const TABLEAU: Tableau;
 }
 
+/// `(t + δ, δ)` of the forward difference of `∂F/∂t` at `t` for a step `h`:
+/// `rodas.f`'s `δ = √(u · max(1e−5, |t|))`, at most `h/2`, rounded to the
+/// representable increment.
+#[inline]
+fn ft_width(t: f64, h: f64) -> (f64, f64) {
+    let dt = (f64::EPSILON * t.abs().max(1e-5)).sqrt().min(0.5 * h);
+    let t1 = t + dt;
+    (t1, t1 - t)
+}
+
+/// At most `MAX_STAGES + 1` weighted vectors `Σ w_j v_j` of a stage
+/// combination (the stages so far and `∂F/∂t`).
+#[derive(Default)]
+struct Terms<'a> {
+    len: usize,
+    w: [f64; MAX_STAGES + 1],
+    v: [&'a [f64]; MAX_STAGES + 1],
+}
+
+impl<'a> Terms<'a> {
+    #[inline]
+    fn push(&mut self, w: f64, v: &'a [f64]) {
+        if self.len <= MAX_STAGES {
+            self.w[self.len] = w;
+            self.v[self.len] = v;
+            self.len += 1;
+        }
+    }
+
+    /// `out_i = start_i + w_0 v_0,i + w_1 v_1,i + …` (`start = out` if
+    /// `None`), added in that order, element by element: the same operations
+    /// as one `out += w_j v_j` pass per term, in one pass over `out`.
+    #[inline]
+    fn accumulate(&self, out: &mut [f64], start: Option<&[f64]>) {
+        macro_rules! by_count {
+            ($($t:literal)*) => {
+                match self.len {
+                    0 => {
+                        if let Some(y) = start {
+                            out.copy_from_slice(y);
+                        }
+                    }
+                    $($t => accumulate::<$t>(
+                        out,
+                        start,
+                        std::array::from_fn(|j| self.w[j]),
+                        std::array::from_fn(|j| self.v[j]),
+                    ),)*
+                    _ => {}
+                }
+            };
+        }
+        by_count!(1 2 3 4 5 6 7 8 9);
+    }
+}
+
+/// [`Terms::accumulate`] for `T` terms (the inner loop unrolled).
+#[allow(clippy::needless_range_loop)] // several arrays at the same index
+#[inline(always)]
+fn accumulate<const T: usize>(out: &mut [f64], start: Option<&[f64]>, w: [f64; T], v: [&[f64]; T]) {
+    let n = out.len();
+    if v.iter().any(|v| v.len() < n) || start.is_some_and(|y| y.len() < n) {
+        return;
+    }
+    let v: [&[f64]; T] = v.map(|v| &v[..n]);
+    match start {
+        Some(y) => {
+            let y = &y[..n];
+            for i in 0..n {
+                let mut acc = y[i];
+                for j in 0..T {
+                    acc += w[j] * v[j][i];
+                }
+                out[i] = acc;
+            }
+        }
+        None => {
+            for i in 0..n {
+                let mut acc = out[i];
+                for j in 0..T {
+                    acc += w[j] * v[j][i];
+                }
+                out[i] = acc;
+            }
+        }
+    }
+}
+
 /// Smallest admissible step at time `t`.
 #[inline]
 fn h_min(t: f64) -> f64 {
@@ -259,6 +347,9 @@ pub struct Rosenbrock<M: RosenbrockMethod> {
     /// yet; exact-Jacobian methods only).
     ft: Vec<f64>,
     ft_dt: f64,
+    /// Whether `ft` was evaluated with `F` and `J` at the step start (the
+    /// widest width) and has not been taken by an attempt yet.
+    ft_early: bool,
     /// `J = ∂F/∂y`, and the time it (with `f0`, `ft`) belongs to.
     jac: DMatrix<f64>,
     jac_t: f64,
@@ -344,6 +435,7 @@ impl<M: RosenbrockMethod> Rosenbrock<M> {
             f_prev: Vec::new(),
             ft: Vec::new(),
             ft_dt: f64::NAN,
+            ft_early: false,
             jac: DMatrix::zeros(0, 0),
             jac_t: f64::NAN,
             lu: DenseLu::new(0),
@@ -525,9 +617,35 @@ impl<M: RosenbrockMethod> Rosenbrock<M> {
     }
 
     /// `F(t, y)` at the step start if not known, and a Jacobian there if the
-    /// reuse policy asks for one (every step for the exact-Jacobian methods);
-    /// `∂F/∂t` is left for [`Self::time_derivative`].
+    /// reuse policy asks for one (every step for the exact-Jacobian methods).
+    /// A system that writes the chain form gets one call for `F`, `J` and,
+    /// for the exact-Jacobian methods, `F(t + δ, y)` of `∂F/∂t`
+    /// ([`OdeJacobian::rhs_and_chain_jacobian`]); [`Self::time_derivative`]
+    /// takes that or evaluates its own.
     fn prepare<S: OdeJacobian + ?Sized>(&mut self, sys: &S) {
+        if !self.f0_valid && self.jac_age >= self.reuse.max_age {
+            if let Some(c) = &mut self.chain {
+                // F, F(t + δ) for ∂F/∂t (the widest δ of `time_derivative`)
+                // and the chain form in one pass: each contact's law once
+                let (t1, dt) = ft_width(self.t, f64::INFINITY);
+                let later = M::TABLEAU.exact_jacobian.then_some((t1, &mut self.ft[..]));
+                let written = sys.rhs_and_chain_jacobian(self.t, &self.y, &mut self.f0, c, later);
+                self.stats.rhs_evals += 1;
+                self.f0_valid = true;
+                if written {
+                    self.jacobian_written(true);
+                    if M::TABLEAU.exact_jacobian {
+                        for (d, f) in self.ft.iter_mut().zip(&self.f0) {
+                            *d = (*d - f) / dt;
+                        }
+                        self.ft_dt = dt;
+                        self.ft_early = true;
+                    }
+                    return;
+                }
+                self.chain = None;
+            }
+        }
         if !self.f0_valid {
             sys.rhs(self.t, &self.y, &mut self.f0);
             self.stats.rhs_evals += 1;
@@ -540,23 +658,19 @@ impl<M: RosenbrockMethod> Rosenbrock<M> {
 
     /// A fresh Jacobian `J(t, y)`; the factorisation and `∂F/∂t` are then stale.
     fn evaluate_jacobian<S: OdeJacobian + ?Sized>(&mut self, sys: &S) {
-        let mut chain_written = false;
         if let Some(c) = &mut self.chain {
-            chain_written = sys.chain_jacobian(self.t, &self.y, c);
-            if !chain_written {
-                // the system does not write the chain form: blocks from now on
-                self.chain = None;
+            if sys.chain_jacobian(self.t, &self.y, c) {
+                self.jacobian_written(true);
+                return;
             }
+            // the system does not write the chain form: blocks from now on
+            self.chain = None;
         }
-        let written = chain_written
-            || match &mut self.blocks {
-                Some(b) => sys.block_jacobian(self.t, &self.y, b),
-                None => false,
-            };
-        self.blocks_current = written && !chain_written;
-        if written {
-            self.dense_current = false;
-        } else {
+        let written = match &mut self.blocks {
+            Some(b) => sys.block_jacobian(self.t, &self.y, b),
+            None => false,
+        };
+        if !written {
             if self.blocks.is_some() {
                 // the system reports a structure but does not fill it: dense from now on
                 self.blocks = None;
@@ -564,13 +678,25 @@ impl<M: RosenbrockMethod> Rosenbrock<M> {
             }
             self.ensure_dense(self.y.len());
             sys.jacobian(self.t, &self.y, &mut self.jac);
-            self.dense_current = true;
+        }
+        self.jacobian_written(false);
+        self.dense_current = !written;
+    }
+
+    /// The bookkeeping of a fresh Jacobian at `(t, y)`, written in the chain
+    /// form (`chain`), in the block store or densely: the factorisation and
+    /// `∂F/∂t` are then stale.
+    fn jacobian_written(&mut self, chain: bool) {
+        self.blocks_current = !chain && self.blocks.is_some();
+        if chain {
+            self.dense_current = false;
         }
         self.stats.jacobian_evals += 1;
         self.jac_age = 0;
         self.jac_t = self.t;
         self.lu_h = f64::NAN;
         self.ft_dt = f64::NAN;
+        self.ft_early = false;
     }
 
     /// `∂F/∂t(t, y) ≈ (F(t + δ, y) − F(t, y)) / δ` with `rodas.f`'s
@@ -578,13 +704,28 @@ impl<M: RosenbrockMethod> Rosenbrock<M> {
     /// `h` (which ends on the next kink at the latest, so `F` is smooth on
     /// `[t, t + δ]`). Recomputed only if a shorter step needs a shorter `δ`.
     /// Nothing for a W-method (autonomous in `(y, t)` with `W = [[J, 0], [0, 0]]`).
+    ///
+    /// At the step start [`Self::prepare`] may have evaluated `F(t + δ, y)`
+    /// with `F(t, y)` and `J` (`ft_early`) for the widest `δ`; the first
+    /// attempt then takes it if that `δ` is the one it would choose, and it
+    /// counts as one right-hand side from then on (the same statistics,
+    /// steps and bits as without it).
     fn time_derivative<S: OdeJacobian + ?Sized>(&mut self, sys: &S, h: f64) {
-        if !M::TABLEAU.exact_jacobian || self.ft_dt <= 0.5 * h {
+        if !M::TABLEAU.exact_jacobian {
+            return;
+        }
+        if std::mem::take(&mut self.ft_early) {
+            let (_, dt) = ft_width(self.t, f64::INFINITY);
+            if ft_width(self.t, h) == (self.t + dt, dt) {
+                self.stats.rhs_evals += 1;
+                return;
+            }
+            self.ft_dt = f64::NAN;
+        }
+        if self.ft_dt <= 0.5 * h {
             return; // still valid (NaN compares false: not computed yet)
         }
-        let dt = (f64::EPSILON * self.t.abs().max(1e-5)).sqrt().min(0.5 * h);
-        let t1 = self.t + dt;
-        let dt = t1 - self.t; // the representable increment
+        let (t1, dt) = ft_width(self.t, h);
         sys.rhs(t1, &self.y, &mut self.ft);
         self.stats.rhs_evals += 1;
         for (d, f) in self.ft.iter_mut().zip(&self.f0) {
@@ -667,29 +808,24 @@ impl<M: RosenbrockMethod> Rosenbrock<M> {
             if s == 0 {
                 ks.copy_from_slice(&self.f0);
             } else {
-                self.ytmp.copy_from_slice(&self.y);
+                let mut terms = Terms::default();
                 for (kj, &a) in done.iter().zip(&tab.a[s]) {
                     if a != 0.0 {
-                        for (yt, kv) in self.ytmp.iter_mut().zip(kj) {
-                            *yt += a * kv;
-                        }
+                        terms.push(a, kj);
                     }
                 }
+                terms.accumulate(&mut self.ytmp, Some(&self.y));
                 sys.rhs(self.t + tab.nodes[s] * h, &self.ytmp, ks);
             }
             // + Σ (c_sj / h) k_j + h γ_s ∂F/∂t, then solve E k_s = …
+            let mut terms = Terms::default();
             for (kj, &c) in done.iter().zip(&tab.c[s]) {
-                let c = c / h;
-                for (kv, kjv) in ks.iter_mut().zip(kj) {
-                    *kv += c * kjv;
-                }
+                terms.push(c / h, kj);
             }
             if tab.gamma_i[s] != 0.0 {
-                let g = h * tab.gamma_i[s];
-                for (kv, d) in ks.iter_mut().zip(&self.ft) {
-                    *kv += g * d;
-                }
+                terms.push(h * tab.gamma_i[s], &self.ft);
             }
+            terms.accumulate(ks, None);
             match (&self.block_lu, self.factored_blocks) {
                 (Some(blu), true) => blu.solve_in_place(ks),
                 _ => self.lu.solve(ks),
@@ -1003,6 +1139,7 @@ impl<M: RosenbrockMethod, S: OdeJacobian + ?Sized> Integrator<S> for Rosenbrock<
         self.f_prev = vec![0.0; if hermite { n } else { 0 }];
         self.ft = vec![0.0; if tab.exact_jacobian { n } else { 0 }];
         self.ft_dt = f64::NAN;
+        self.ft_early = false;
         self.jac_t = f64::NAN;
         self.blocks = match self.solver {
             LinearSolver::Auto => {

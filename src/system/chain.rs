@@ -97,32 +97,56 @@ impl<L: FrictionLaw> Kernel<'_, L> {
     /// `Q_j = n_j f_j + k_j (x_{j+1} − x_j)` the force of contact `j` on body `j`.
     #[inline]
     fn rhs<E: Excitation + ?Sized>(&self, exc: &E, t: f64, y: &[f64], dy: &mut [f64]) {
-        let s = self.stride;
+        if self.stride == 3 {
+            self.rhs_b::<3, E>(exc, t, y, dy)
+        } else {
+            self.rhs_b::<2, E>(exc, t, y, dy)
+        }
+    }
+
+    /// [`Self::rhs`] for `B` states per body, the state seen as one array
+    /// of `B` per body (no index arithmetic and no bounds check per entry
+    /// inside the loops); the same operations in the same order as the
+    /// index form before it, so the same bits.
+    #[inline]
+    fn rhs_b<const B: usize, E: Excitation + ?Sized>(
+        &self,
+        exc: &E,
+        t: f64,
+        y: &[f64],
+        dy: &mut [f64],
+    ) {
+        let nb = self.bodies();
+        let ys = &y.as_chunks::<B>().0[..nb];
+        let ds = &mut dy.as_chunks_mut::<B>().0[..nb];
         // excitation forces a chunk at a time through a stack buffer (no allocation)
         const CHUNK: usize = 32;
         let mut forces = [0.0; CHUNK];
-        for (c, omegas) in self.omega.chunks(CHUNK).enumerate() {
-            let first = c * CHUNK;
-            exc.forces(t, first, &mut forces[..omegas.len()]);
-            for (k, &w) in omegas.iter().enumerate() {
-                let i = first + k;
-                let (x, v) = (y[s * i], y[s * i + 1]);
-                dy[s * i] = v;
-                dy[s * i + 1] = forces[k] - w * w * x - 2.0 * self.damping * w * v;
-                if s == 3 {
-                    dy[s * i + 2] = 0.0;
+        let bodies = self.omega.chunks(CHUNK).zip(ys.chunks(CHUNK));
+        for (c, ((omegas, yc), dc)) in bodies.zip(ds.chunks_mut(CHUNK)).enumerate() {
+            let forces = &mut forces[..omegas.len()];
+            exc.forces(t, c * CHUNK, forces);
+            for (((&w, yi), di), &fi) in omegas.iter().zip(yc).zip(dc).zip(&*forces) {
+                let (x, v) = (yi[0], yi[1]);
+                di[0] = v;
+                di[1] = fi - w * w * x - 2.0 * self.damping * w * v;
+                if B == 3 {
+                    di[B - 1] = 0.0;
                 }
             }
         }
-        for (j, law) in self.laws.iter().enumerate() {
-            let (a, b) = self.ends(j);
-            let c = self.contact(j, y);
-            let (f, zdot) = law.coefficient_and_rate(&c);
-            let q = self.loads[j] * f + self.coupling[j] * (y[s * b] - y[s * a]);
-            dy[s * a + 1] += q;
-            dy[s * b + 1] -= q;
-            if s == 3 {
-                dy[s * j + 2] = zdot;
+        let contacts = self.laws.iter().zip(self.loads).zip(self.coupling);
+        for (j, ((law, &n), &k)) in contacts.enumerate() {
+            let b = if j + 1 == nb { 0 } else { j + 1 };
+            let (ya, yb) = (&ys[j], &ys[b]);
+            let z = if B == 3 { ya[B - 1] } else { 0.0 };
+            let (f, zdot) =
+                law.coefficient_and_rate(&ContactState::sliding(yb[1] - ya[1]).with_z(z));
+            let q = n * f + k * (yb[0] - ya[0]);
+            ds[j][1] += q;
+            ds[b][1] -= q;
+            if B == 3 {
+                ds[j][B - 1] = zdot;
             }
         }
     }
@@ -235,6 +259,100 @@ impl<L: FrictionLaw> Kernel<'_, L> {
                 ra.v_z += sign * n * p.df_dz;
             }
             // row v_b: body a is the previous body of b, z_j of body a
+            let sign = -1.0;
+            let rb = &mut rows[b];
+            rb.v_v += sign * n * p.df_dv;
+            rb.v_vp += -(sign * n * p.df_dv);
+            rb.v_x += sign * k;
+            rb.v_xp += -(sign * k);
+            if s == 3 {
+                rb.v_zp += sign * n * p.df_dz;
+                let ra = &mut rows[a];
+                ra.z_vn += p.dzdot_dv;
+                ra.z_v += -p.dzdot_dv;
+                ra.z_z += p.dzdot_dz;
+            }
+        }
+    }
+
+    /// [`Self::rhs`] at `(t, y)` (and at `(t₁, y)` if `later` is given) and
+    /// [`Self::jacobian_chain`] at `(t, y)` in one pass over the contacts: each
+    /// law evaluated once ([`FrictionLaw::coefficient_rate_and_partials`], one
+    /// `exp` for LuGre's `g` and `g'`), every entry of `dy`, `dy1` and `jac`
+    /// computed by the same operations in the same order as in the two
+    /// functions, so the same bits.
+    fn rhs_and_jacobian_chain<E: Excitation + ?Sized>(
+        &self,
+        exc: &E,
+        t: f64,
+        y: &[f64],
+        dy: &mut [f64],
+        jac: &mut ChainJacobian,
+        mut later: Option<(f64, &mut [f64])>,
+    ) {
+        let s = self.stride;
+        const CHUNK: usize = 32;
+        let mut forces = [0.0; CHUNK];
+        let mut forces1 = [0.0; CHUNK];
+        for (c, omegas) in self.omega.chunks(CHUNK).enumerate() {
+            let first = c * CHUNK;
+            let m = omegas.len();
+            exc.forces(t, first, &mut forces[..m]);
+            if let Some((t1, _)) = &later {
+                exc.forces(*t1, first, &mut forces1[..m]);
+            }
+            for (k, &w) in omegas.iter().enumerate() {
+                let i = first + k;
+                let (x, v) = (y[s * i], y[s * i + 1]);
+                dy[s * i] = v;
+                dy[s * i + 1] = forces[k] - w * w * x - 2.0 * self.damping * w * v;
+                if s == 3 {
+                    dy[s * i + 2] = 0.0;
+                }
+                if let Some((_, dy1)) = &mut later {
+                    dy1[s * i] = v;
+                    dy1[s * i + 1] = forces1[k] - w * w * x - 2.0 * self.damping * w * v;
+                    if s == 3 {
+                        dy1[s * i + 2] = 0.0;
+                    }
+                }
+            }
+        }
+        jac.fill_zero();
+        let rows = jac.rows_mut();
+        for (r, &w) in rows.iter_mut().zip(self.omega) {
+            r.x_v += 1.0;
+            r.v_x += -w * w;
+            r.v_v += -2.0 * self.damping * w;
+        }
+        for (j, law) in self.laws.iter().enumerate() {
+            let (a, b) = self.ends(j);
+            let (f, zdot, p) = law.coefficient_rate_and_partials(&self.contact(j, y));
+            let (n, k) = (self.loads[j], self.coupling[j]);
+            // the right-hand sides (as in `rhs`; the contacts do not depend on t)
+            let q = n * f + k * (y[s * b] - y[s * a]);
+            dy[s * a + 1] += q;
+            dy[s * b + 1] -= q;
+            if s == 3 {
+                dy[s * j + 2] = zdot;
+            }
+            if let Some((_, dy1)) = &mut later {
+                dy1[s * a + 1] += q;
+                dy1[s * b + 1] -= q;
+                if s == 3 {
+                    dy1[s * j + 2] = zdot;
+                }
+            }
+            // the chain form (as in `jacobian_chain`)
+            let sign = 1.0;
+            let ra = &mut rows[a];
+            ra.v_vn += sign * n * p.df_dv;
+            ra.v_v += -(sign * n * p.df_dv);
+            ra.v_xn += sign * k;
+            ra.v_x += -(sign * k);
+            if s == 3 {
+                ra.v_z += sign * n * p.df_dz;
+            }
             let sign = -1.0;
             let rb = &mut rows[b];
             rb.v_v += sign * n * p.df_dv;
@@ -386,6 +504,31 @@ macro_rules! chain_impls {
                     return false;
                 }
                 self.kernel().jacobian_chain(y, jac);
+                true
+            }
+            fn rhs_and_chain_jacobian(
+                &self,
+                t: f64,
+                y: &[f64],
+                dy: &mut [f64],
+                jac: &mut ChainJacobian,
+                later: Option<(f64, &mut [f64])>,
+            ) -> bool {
+                let n = self.dim();
+                let fits = later.as_ref().map_or(true, |(_, d)| d.len() == n);
+                if jac.structure() != self.jacobian_structure()
+                    || y.len() != n
+                    || dy.len() != n
+                    || !fits
+                {
+                    self.rhs(t, y, dy);
+                    if let Some((t1, dy1)) = later {
+                        self.rhs(t1, y, dy1);
+                    }
+                    return false;
+                }
+                self.kernel()
+                    .rhs_and_jacobian_chain(&self.excitation, t, y, dy, jac, later);
                 true
             }
             fn jacobian_kinks(&self) -> usize {

@@ -210,6 +210,48 @@ pub trait OdeJacobian: OdeSystem {
         false
     }
 
+    /// The step start of a Rosenbrock method in one call: `F(t, y)` into
+    /// `dy`, `F(t₁, y)` into `dy1` if `later = Some((t₁, dy1))` (the forward
+    /// difference of `∂F/∂t`), and, like [`Self::chain_jacobian`], `∂F/∂y` at
+    /// `(t, y)` into `jac`; returns whether the chain form was written. The
+    /// values are those of [`Self::rhs`] and [`Self::chain_jacobian`] bit for
+    /// bit. The default calls them one after the other; the chains evaluate
+    /// each contact's friction law once for all three (only the excitation
+    /// depends on `t`).
+    ///
+    /// ```
+    /// use stickslip::prelude::*;
+    /// use stickslip::system::{ChainJacobian, ChainParams, CyclicChain};
+    /// let law = LuGre::new(Stribeck::new(0.4, 0.3, 0.01, 2.0)?, 1e4, 100.0, 0.0)?;
+    /// let wave = RampedHalfSine::running_wave(1.0, 0.1, 1.0, 5, 1)?;
+    /// let chain = CyclicChain::<5, _, _>::uniform(law, wave, ChainParams::default())?;
+    /// let mut fused = ChainJacobian::with_structure(chain.jacobian_structure()).expect("a chain");
+    /// let mut alone = fused.clone();
+    /// let y: Vec<f64> = (0..chain.dim()).map(|i| 1e-3 * i as f64).collect();
+    /// let n = chain.dim();
+    /// let (mut f, mut f1, mut g, mut g1) = (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    /// assert!(chain.rhs_and_chain_jacobian(2.0, &y, &mut f, &mut fused, Some((2.5, &mut f1))));
+    /// chain.rhs(2.0, &y, &mut g);
+    /// chain.rhs(2.5, &y, &mut g1);
+    /// assert!(chain.chain_jacobian(2.0, &y, &mut alone));
+    /// assert_eq!((f, f1, fused), (g, g1, alone));
+    /// # Ok::<(), stickslip::Error>(())
+    /// ```
+    fn rhs_and_chain_jacobian(
+        &self,
+        t: f64,
+        y: &[f64],
+        dy: &mut [f64],
+        jac: &mut ChainJacobian,
+        later: Option<(f64, &mut [f64])>,
+    ) -> bool {
+        self.rhs(t, y, dy);
+        if let Some((t1, dy1)) = later {
+            self.rhs(t1, y, dy1);
+        }
+        self.chain_jacobian(t, y, jac)
+    }
+
     /// Number of **kink indicators**: scalar functions `κ_k(t, y)` whose
     /// zeros are surfaces on which `∂F/∂y` jumps while `F` itself stays
     /// continuous (the LuGre law's `|v_rel|` in `g(v_rel)` and in
