@@ -214,7 +214,7 @@ pub trait OdeJacobian: OdeSystem {
     /// `dy`, `F(t₁, y)` into `dy1` if `later = Some((t₁, dy1))` (the forward
     /// difference of `∂F/∂t`), and, like [`Self::chain_jacobian`], `∂F/∂y` at
     /// `(t, y)` into `jac`; returns whether the chain form was written. The
-    /// values are those of [`Self::rhs`] and [`Self::chain_jacobian`] bit for
+    /// values are those of [`OdeSystem::rhs`] and [`Self::chain_jacobian`] bit for
     /// bit. The default calls them one after the other; the chains evaluate
     /// each contact's friction law once for all three (only the excitation
     /// depends on `t`).
