@@ -800,6 +800,24 @@ impl ShootingOptions {
         })?;
         positive("period", t)
     }
+
+    /// The shooting span `k T` for `sys`, after checking that `guess` has the
+    /// system's dimension (the preamble of every shooting method).
+    pub(crate) fn shooting_span<S: OdeSystem + ?Sized>(
+        &self,
+        sys: &S,
+        guess: &[f64],
+    ) -> Result<f64> {
+        let span = self.forcing_period(sys)? * self.k as f64;
+        if guess.len() != sys.dim() {
+            return Err(Error::DimensionMismatch {
+                what: "initial state",
+                expected: sys.dim(),
+                found: guess.len(),
+            });
+        }
+        Ok(span)
+    }
 }
 
 /// A converged periodic orbit.
@@ -959,18 +977,10 @@ where
         history,
         last,
     };
-    let span = match opts.forcing_period(sys) {
-        Ok(t) => t * opts.k as f64,
+    let span = match opts.shooting_span(sys, &y) {
+        Ok(t) => t,
         Err(e) => return Err(fail(e, history, y)),
     };
-    if y.len() != sys.dim() {
-        let e = Error::DimensionMismatch {
-            what: "initial state",
-            expected: sys.dim(),
-            found: y.len(),
-        };
-        return Err(fail(e, history, y));
-    }
     // the modes of a hybrid system follow from the continuous entries
     sys.consistent_modes(opts.t0, &mut y);
     let var = match Variational::new(sys) {

@@ -419,19 +419,11 @@ where
         history,
         last,
     };
-    let span = match opts.forcing_period(sys) {
-        Ok(t) => t * opts.k as f64,
+    let span = match opts.shooting_span(sys, &y) {
+        Ok(t) => t,
         Err(e) => return Err(fail(e, history, y)),
     };
     let n = sys.dim();
-    if y.len() != n {
-        let e = Error::DimensionMismatch {
-            what: "initial state",
-            expected: n,
-            found: y.len(),
-        };
-        return Err(fail(e, history, y));
-    }
     if y.iter().any(|v| !v.is_finite()) {
         return Err(fail(Error::NonFinite { t: opts.t0 }, history, y));
     }
