@@ -232,11 +232,9 @@ impl<L: FrictionLaw> Kernel<'_, L> {
         }
     }
 
-    /// [`Self::jacobian`] into the chain form (one [`super::ChainRow`] per body):
-    /// the same entries as [`Self::jacobian_blocks`], added in the same order,
-    /// so the same bits. `jac` has this chain's structure.
-    fn jacobian_chain(&self, y: &[f64], jac: &mut ChainJacobian) {
-        let s = self.stride;
+    /// Zeroes `jac` and adds the linear blade entries of every chain row
+    /// (`ẋ = v`, `v̇ = −ω² x − 2Dω v`); the rows, for the contacts to follow.
+    fn linear_chain_rows<'j>(&self, jac: &'j mut ChainJacobian) -> &'j mut [super::ChainRow] {
         jac.fill_zero();
         let rows = jac.rows_mut();
         for (r, &w) in rows.iter_mut().zip(self.omega) {
@@ -244,34 +242,20 @@ impl<L: FrictionLaw> Kernel<'_, L> {
             r.v_x += -w * w;
             r.v_v += -2.0 * self.damping * w;
         }
+        rows
+    }
+
+    /// [`Self::jacobian`] into the chain form (one [`super::ChainRow`] per body):
+    /// the same entries as [`Self::jacobian_blocks`], added in the same order,
+    /// so the same bits. `jac` has this chain's structure.
+    fn jacobian_chain(&self, y: &[f64], jac: &mut ChainJacobian) {
+        let s = self.stride;
+        let rows = self.linear_chain_rows(jac);
         for (j, law) in self.laws.iter().enumerate() {
             let (a, b) = self.ends(j);
             let p = law.partials(&self.contact(j, y));
             let (n, k) = (self.loads[j], self.coupling[j]);
-            // row v_a: body b is the next body of a, z_j its own
-            let sign = 1.0;
-            let ra = &mut rows[a];
-            ra.v_vn += sign * n * p.df_dv;
-            ra.v_v += -(sign * n * p.df_dv);
-            ra.v_xn += sign * k;
-            ra.v_x += -(sign * k);
-            if s == 3 {
-                ra.v_z += sign * n * p.df_dz;
-            }
-            // row v_b: body a is the previous body of b, z_j of body a
-            let sign = -1.0;
-            let rb = &mut rows[b];
-            rb.v_v += sign * n * p.df_dv;
-            rb.v_vp += -(sign * n * p.df_dv);
-            rb.v_x += sign * k;
-            rb.v_xp += -(sign * k);
-            if s == 3 {
-                rb.v_zp += sign * n * p.df_dz;
-                let ra = &mut rows[a];
-                ra.z_vn += p.dzdot_dv;
-                ra.z_v += -p.dzdot_dv;
-                ra.z_z += p.dzdot_dz;
-            }
+            chain_contact_rows(rows, (a, b), n, k, &p, s == 3);
         }
     }
 
@@ -318,13 +302,7 @@ impl<L: FrictionLaw> Kernel<'_, L> {
                 }
             }
         }
-        jac.fill_zero();
-        let rows = jac.rows_mut();
-        for (r, &w) in rows.iter_mut().zip(self.omega) {
-            r.x_v += 1.0;
-            r.v_x += -w * w;
-            r.v_v += -2.0 * self.damping * w;
-        }
+        let rows = self.linear_chain_rows(jac);
         for (j, law) in self.laws.iter().enumerate() {
             let (a, b) = self.ends(j);
             let (f, zdot, p) = law.coefficient_rate_and_partials(&self.contact(j, y));
@@ -344,28 +322,7 @@ impl<L: FrictionLaw> Kernel<'_, L> {
                 }
             }
             // the chain form (as in `jacobian_chain`)
-            let sign = 1.0;
-            let ra = &mut rows[a];
-            ra.v_vn += sign * n * p.df_dv;
-            ra.v_v += -(sign * n * p.df_dv);
-            ra.v_xn += sign * k;
-            ra.v_x += -(sign * k);
-            if s == 3 {
-                ra.v_z += sign * n * p.df_dz;
-            }
-            let sign = -1.0;
-            let rb = &mut rows[b];
-            rb.v_v += sign * n * p.df_dv;
-            rb.v_vp += -(sign * n * p.df_dv);
-            rb.v_x += sign * k;
-            rb.v_xp += -(sign * k);
-            if s == 3 {
-                rb.v_zp += sign * n * p.df_dz;
-                let ra = &mut rows[a];
-                ra.z_vn += p.dzdot_dv;
-                ra.z_v += -p.dzdot_dv;
-                ra.z_z += p.dzdot_dz;
-            }
+            chain_contact_rows(rows, (a, b), n, k, &p, s == 3);
         }
     }
 
@@ -1088,5 +1045,45 @@ impl<L: FrictionLaw, E: Excitation> Chain<L, E> {
             self.damping,
             self.excitation,
         )
+    }
+}
+
+/// Adds contact `(a, b)`'s entries (normal load `n`, coupling `k`, law
+/// partials `p`; bristle state `z_j` in body `a` when `bristle`) to the chain
+/// rows: row `v_a` sees body `b` as its next body, row `v_b` sees `a` as its
+/// previous one. Shared by the kernel's `jacobian_chain` and its fused
+/// step start, so both add the same entries in the same order (same bits).
+#[inline]
+fn chain_contact_rows(
+    rows: &mut [super::ChainRow],
+    (a, b): (usize, usize),
+    n: f64,
+    k: f64,
+    p: &crate::friction::Partials,
+    bristle: bool,
+) {
+    // row v_a: body b is the next body of a, z_j its own
+    let sign = 1.0;
+    let ra = &mut rows[a];
+    ra.v_vn += sign * n * p.df_dv;
+    ra.v_v += -(sign * n * p.df_dv);
+    ra.v_xn += sign * k;
+    ra.v_x += -(sign * k);
+    if bristle {
+        ra.v_z += sign * n * p.df_dz;
+    }
+    // row v_b: body a is the previous body of b, z_j of body a
+    let sign = -1.0;
+    let rb = &mut rows[b];
+    rb.v_v += sign * n * p.df_dv;
+    rb.v_vp += -(sign * n * p.df_dv);
+    rb.v_x += sign * k;
+    rb.v_xp += -(sign * k);
+    if bristle {
+        rb.v_zp += sign * n * p.df_dz;
+        let ra = &mut rows[a];
+        ra.z_vn += p.dzdot_dv;
+        ra.z_v += -p.dzdot_dv;
+        ra.z_z += p.dzdot_dz;
     }
 }
