@@ -1,0 +1,119 @@
+#!/usr/bin/env python3
+"""Work-precision of a steady-state statistic of B30 over [0, T] (issue 16,
+docs/performance.md "A converged accuracy measure over [0, 200]"): the mean
+power dissipated per contact over [TW, T] (and the RMS blade velocity), by
+examples/b30_statistic, for the library's RODAS4 and the multirate prototype
+at a ladder of rtols, N = 30, 300, 3000, in one run; CPU time of each child
+(os.wait4 rusage).
+
+    python3 benches/multirate_accuracy.py [T] [TW]
+
+Reference per N: the library's RODAS4 at REF_RTOL (default 1e-10, atol
+1e-3 rtol) sampled SUB = 5 times finer than DT for the energy balance;
+computed once and cached in REFDIR. LADDER: "N:integrator:rtol,...;..."
+entries separated by spaces (default below); atol = 1e-3 rtol throughout.
+ENSEMBLE: "N:perturb ..." extra reference-tolerance runs from a perturbed
+initial state (blade 0's displacement + perturb). Binary:
+target/release/examples/b30_statistic (STAT env var overrides). RAW (default
+/tmp/multirate_accuracy.json) keeps every run (without the final states).
+"""
+import json, os, subprocess, sys
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+STAT = os.environ.get("STAT", os.path.join(HERE, "..", "target/release/examples/b30_statistic"))
+REFDIR = os.environ.get("REFDIR", "/tmp/multirate_accuracy_refs")
+T = float(sys.argv[1]) if len(sys.argv) > 1 else 200.0
+TW = float(sys.argv[2]) if len(sys.argv) > 2 else 100.0
+DT = os.environ.get("DT", "0.25")
+REF_RTOL = os.environ.get("REF_RTOL", "1e-10")
+# per-N reference tolerance, e.g. "3000:1e-8" (the rtol-1e-10 run at N = 3000 costs too much)
+REF_RTOL_N = {int(k): v for k, v in (e.split(":") for e in os.environ.get("REF_RTOL_N", "").split())}
+SUB = os.environ.get("SUB", "5")
+SUB_N = {int(k): v for k, v in (e.split(":") for e in os.environ.get("SUB_N", "").split())}
+RAW = os.environ.get("RAW", "/tmp/multirate_accuracy.json")
+DEFAULT = ("30:rodas4:1e-4,1e-5,1e-6,1e-7,1e-8 30:multirate:1e-4,1e-5,1e-6,1e-7 "
+           "300:rodas4:1e-4,1e-5,1e-6,1e-7 300:multirate:1e-4,1e-5,1e-6,1e-7 "
+           "3000:rodas4:1e-5,1e-6 3000:multirate:1e-5,1e-6,1e-7")
+LADDER = []
+for entry in os.environ.get("LADDER", DEFAULT).split():
+    n, integ, rtols = entry.split(":")
+    LADDER += [(int(n), integ, r) for r in rtols.split(",")]
+NS = sorted({n for n, _, _ in LADDER})
+ENSEMBLE = [(int(e.split(":")[0]), e.split(":")[1]) for e in os.environ.get("ENSEMBLE", "").split()]
+
+def load():
+    return open("/proc/loadavg").read().split()[:3]
+
+def run_timed(integ, rtol, n, *extra):
+    cmd = ["nice", "-n", "10", STAT, "--integrator", integ, "--n", str(n), "--t-end", f"{T:g}",
+           "--window", f"{TW:g}", "--dt", DT, "--rtol", rtol, "--atol", f"{1e-3 * float(rtol):g}", *extra]
+    p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL)
+    out = p.stdout.read()
+    _, status, ru = os.wait4(p.pid, 0)
+    if status != 0:
+        raise SystemExit(f"failed: {' '.join(cmd)}")
+    return ru.ru_utime + ru.ru_stime, json.loads(out)
+
+def reference(n):
+    os.makedirs(REFDIR, exist_ok=True)
+    rtol, sub = REF_RTOL_N.get(n, REF_RTOL), SUB_N.get(n, SUB)
+    path = os.path.join(REFDIR, f"ref_n{n}_t{T:g}_w{TW:g}_dt{DT}_r{rtol}_sub{sub}.json")
+    if not os.path.exists(path):
+        cpu, j = run_timed("rodas4", rtol, n, "--sub", sub)
+        j["cpu"] = cpu
+        with open(path, "w") as f:
+            json.dump(j, f)
+        print(f"reference N = {n}: {cpu:.1f} s CPU, load {load()}", file=sys.stderr)
+    with open(path) as f:
+        return json.load(f)
+
+def yerr(y, ref):
+    scale = max(abs(v) for v in ref)
+    return max(abs(a - b) for a, b in zip(y, ref)) / scale
+
+refs = {n: reference(n) for n in NS}
+print(f"references done, load {load()}", file=sys.stderr)
+if os.environ.get("REF_ONLY"):
+    raise SystemExit(0)
+ens = []
+for n, pert in ENSEMBLE:
+    cpu, j = run_timed("rodas4", REF_RTOL, n, "--perturb", pert, "--no-state")
+    ens.append((n, pert, j))
+    print(f"ensemble N = {n} perturb {pert}: {cpu:.1f} s, load {load()}", file=sys.stderr)
+rows = []
+for n, integ, rtol in LADDER:
+    cpu, j = run_timed(integ, rtol, n)
+    rows.append((n, integ, rtol, cpu, j))
+    print(f"N = {n} {integ} {rtol}: {cpu:.1f} s, load {load()}", file=sys.stderr)
+with open(RAW, "w") as f:
+    json.dump(dict(refs={n: {k: v for k, v in r.items() if k != "y_final"} for n, r in refs.items()},
+                   ensemble=[dict(n=n, perturb=p, run=j) for n, p, j in ens],
+                   rows=[dict(n=n, integrator=i, rtol=r, cpu=c,
+                              run={k: v for k, v in j.items() if k != "y_final"},
+                              y_error=yerr(j["y_final"], refs[n]["y_final"]))
+                         for n, i, r, c, j in rows]), f)
+
+print("| N | reference | CPU s | P̄ (mean contact dissipation per contact) | batch-means s.e. of P̄ | v_rms | s.e. of v² | balance residual (dt grid) | P̄ on the finer grid (sub) | balance residual (fine grid) |")
+print("|---|---|---|---|---|---|---|---|---|---|")
+for n in NS:
+    r = refs[n]
+    print(f"| {n} | rodas4 {r['rtol']:g} | {r['cpu']:.1f} | {r['p_mean']:.6e} | {r['p_sem']:.1e} ({r['p_sem'] / r['p_mean']:.1e} rel) | "
+          f"{r['v_rms']:.6e} | {r['v2_sem']:.1e} ({r['v2_sem'] / r['v2_mean']:.1e} rel) | {r['balance_residual']:.1e} | "
+          f"{r.get('p_mean_fine', float('nan')):.6e} ({r['sub']}) | {r.get('balance_residual_fine', float('nan')):.1e} |")
+for n, p, j in ens:
+    r = refs[n]
+    print(f"ensemble N = {n}, perturb {p}: P̄ {j['p_mean']:.6e} (rel. diff {abs(j['p_mean'] - r['p_mean']) / r['p_mean']:.1e}), "
+          f"v² {j['v2_mean']:.6e} (rel. diff {abs(j['v2_mean'] - r['v2_mean']) / r['v2_mean']:.1e})")
+print()
+base = next((c / T / n for n, i, r, c, _ in rows if n == NS[0] and i == "rodas4" and r == "1e-6"), None)
+print("| integrator | rtol | N | CPU s | equivalent global attempts | error of P̄ | in s.e. of P̄ | error of v² | error of y(T) | s per unit time per blade | vs library rtol 1e-6 at N = 30 |")
+print("|---|---|---|---|---|---|---|---|---|---|---|")
+for n, integ, rtol, cpu, j in rows:
+    r = refs[n]
+    ep = abs(j["p_mean"] - r["p_mean"]) / r["p_mean"]
+    ev = abs(j["v2_mean"] - r["v2_mean"]) / r["v2_mean"]
+    per = cpu / T / n
+    rel = f"{per / base:.2f}" if base else "–"
+    print(f"| {'rodas4 (library)' if integ == 'rodas4' else integ} | {rtol} | {n} | {cpu:.2f} | {float(j['equivalent_attempts']):.0f} | "
+          f"{ep:.1e} | {abs(j['p_mean'] - r['p_mean']) / r['p_sem']:.2f} | {ev:.1e} | {yerr(j['y_final'], r['y_final']):.1e} | {per:.3e} | {rel} |")
+print(f"load at the end {load()}", file=sys.stderr)
