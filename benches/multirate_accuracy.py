@@ -12,8 +12,8 @@ Reference per N: the library's RODAS4 at REF_RTOL (default 1e-10, atol
 1e-3 rtol) sampled SUB = 5 times finer than DT for the energy balance;
 computed once and cached in REFDIR. LADDER: "N:integrator:rtol,...;..."
 entries separated by spaces (default below); atol = 1e-3 rtol throughout.
-ENSEMBLE: "N:perturb ..." extra reference-tolerance runs from a perturbed
-initial state (blade 0's displacement + perturb). Binary:
+ENSEMBLE: "N:perturb:rtol ..." extra library runs from a perturbed
+initial state (blade 0's displacement + perturb), members of an ensemble. Binary:
 target/release/examples/b30_statistic (STAT env var overrides). RAW (default
 /tmp/multirate_accuracy.json) keeps every run (without the final states).
 """
@@ -31,6 +31,8 @@ REF_RTOL_N = {int(k): v for k, v in (e.split(":") for e in os.environ.get("REF_R
 SUB = os.environ.get("SUB", "5")
 SUB_N = {int(k): v for k, v in (e.split(":") for e in os.environ.get("SUB_N", "").split())}
 RAW = os.environ.get("RAW", "/tmp/multirate_accuracy.json")
+# WAIT_REFS=1: the ladder first, then wait for the references of another invocation
+WAIT_REFS = bool(os.environ.get("WAIT_REFS"))
 DEFAULT = ("30:rodas4:1e-4,1e-5,1e-6,1e-7,1e-8 30:multirate:1e-4,1e-5,1e-6,1e-7 "
            "300:rodas4:1e-4,1e-5,1e-6,1e-7 300:multirate:1e-4,1e-5,1e-6,1e-7 "
            "3000:rodas4:1e-5,1e-6 3000:multirate:1e-5,1e-6,1e-7")
@@ -39,7 +41,7 @@ for entry in os.environ.get("LADDER", DEFAULT).split():
     n, integ, rtols = entry.split(":")
     LADDER += [(int(n), integ, r) for r in rtols.split(",")]
 NS = sorted({n for n, _, _ in LADDER})
-ENSEMBLE = [(int(e.split(":")[0]), e.split(":")[1]) for e in os.environ.get("ENSEMBLE", "").split()]
+ENSEMBLE = [tuple(e.split(":")) for e in os.environ.get("ENSEMBLE", "").split()]
 
 def load():
     return open("/proc/loadavg").read().split()[:3]
@@ -58,6 +60,9 @@ def reference(n):
     os.makedirs(REFDIR, exist_ok=True)
     rtol, sub = REF_RTOL_N.get(n, REF_RTOL), SUB_N.get(n, SUB)
     path = os.path.join(REFDIR, f"ref_n{n}_t{T:g}_w{TW:g}_dt{DT}_r{rtol}_sub{sub}.json")
+    while WAIT_REFS and not os.path.exists(path):
+        import time
+        time.sleep(10)  # computed by another invocation (REF_ONLY=1)
     if not os.path.exists(path):
         cpu, j = run_timed("rodas4", rtol, n, "--sub", sub)
         j["cpu"] = cpu
@@ -71,20 +76,24 @@ def yerr(y, ref):
     scale = max(abs(v) for v in ref)
     return max(abs(a - b) for a, b in zip(y, ref)) / scale
 
-refs = {n: reference(n) for n in NS}
-print(f"references done, load {load()}", file=sys.stderr)
+if not WAIT_REFS:
+    refs = {n: reference(n) for n in NS}
+    print(f"references done, load {load()}", file=sys.stderr)
 if os.environ.get("REF_ONLY"):
     raise SystemExit(0)
 ens = []
-for n, pert in ENSEMBLE:
-    cpu, j = run_timed("rodas4", REF_RTOL, n, "--perturb", pert, "--no-state")
-    ens.append((n, pert, j))
+for n, pert, rtol in ENSEMBLE:
+    n = int(n)
+    cpu, j = run_timed("rodas4", rtol, n, "--perturb", pert, "--no-state")
+    ens.append((n, f"{pert} (rtol {rtol})", j))
     print(f"ensemble N = {n} perturb {pert}: {cpu:.1f} s, load {load()}", file=sys.stderr)
 rows = []
 for n, integ, rtol in LADDER:
     cpu, j = run_timed(integ, rtol, n)
     rows.append((n, integ, rtol, cpu, j))
     print(f"N = {n} {integ} {rtol}: {cpu:.1f} s, load {load()}", file=sys.stderr)
+if WAIT_REFS:
+    refs = {n: reference(n) for n in NS}
 with open(RAW, "w") as f:
     json.dump(dict(refs={n: {k: v for k, v in r.items() if k != "y_final"} for n, r in refs.items()},
                    ensemble=[dict(n=n, perturb=p, run=j) for n, p, j in ens],
@@ -93,11 +102,11 @@ with open(RAW, "w") as f:
                               y_error=yerr(j["y_final"], refs[n]["y_final"]))
                          for n, i, r, c, j in rows]), f)
 
-print("| N | reference | CPU s | P̄ (mean contact dissipation per contact) | batch-means s.e. of P̄ | v_rms | s.e. of v² | balance residual (dt grid) | P̄ on the finer grid (sub) | balance residual (fine grid) |")
-print("|---|---|---|---|---|---|---|---|---|---|")
+print("| N | reference | CPU s | P̄ (mean contact dissipation per contact) | s.e. of P̄, time batches | s.e. of P̄, ring blocks | v_rms | s.e. of v² | balance residual (dt grid) | P̄ on the finer grid (sub) | balance residual (fine grid) |")
+print("|---|---|---|---|---|---|---|---|---|---|---|")
 for n in NS:
     r = refs[n]
-    print(f"| {n} | rodas4 {r['rtol']:g} | {r['cpu']:.1f} | {r['p_mean']:.6e} | {r['p_sem']:.1e} ({r['p_sem'] / r['p_mean']:.1e} rel) | "
+    print(f"| {n} | rodas4 {r['rtol']:g} | {r['cpu']:.1f} | {r['p_mean']:.6e} | {r['p_sem']:.1e} ({r['p_sem'] / r['p_mean']:.1e} rel) | {r['p_sem_ring']:.1e} ({r['p_sem_ring'] / r['p_mean']:.1e} rel) | "
           f"{r['v_rms']:.6e} | {r['v2_sem']:.1e} ({r['v2_sem'] / r['v2_mean']:.1e} rel) | {r['balance_residual']:.1e} | "
           f"{r.get('p_mean_fine', float('nan')):.6e} ({r['sub']}) | {r.get('balance_residual_fine', float('nan')):.1e} |")
 for n, p, j in ens:
@@ -106,7 +115,7 @@ for n, p, j in ens:
           f"v² {j['v2_mean']:.6e} (rel. diff {abs(j['v2_mean'] - r['v2_mean']) / r['v2_mean']:.1e})")
 print()
 base = next((c / T / n for n, i, r, c, _ in rows if n == NS[0] and i == "rodas4" and r == "1e-6"), None)
-print("| integrator | rtol | N | CPU s | equivalent global attempts | error of P̄ | in s.e. of P̄ | error of v² | error of y(T) | s per unit time per blade | vs library rtol 1e-6 at N = 30 |")
+print("| integrator | rtol | N | CPU s | equivalent global attempts | error of P̄ | error / ring s.e. of P̄ | error of v² | error of y(T) | s per unit time per blade | vs library rtol 1e-6 at N = 30 |")
 print("|---|---|---|---|---|---|---|---|---|---|---|")
 for n, integ, rtol, cpu, j in rows:
     r = refs[n]
@@ -115,5 +124,5 @@ for n, integ, rtol, cpu, j in rows:
     per = cpu / T / n
     rel = f"{per / base:.2f}" if base else "–"
     print(f"| {'rodas4 (library)' if integ == 'rodas4' else integ} | {rtol} | {n} | {cpu:.2f} | {float(j['equivalent_attempts']):.0f} | "
-          f"{ep:.1e} | {abs(j['p_mean'] - r['p_mean']) / r['p_sem']:.2f} | {ev:.1e} | {yerr(j['y_final'], r['y_final']):.1e} | {per:.3e} | {rel} |")
+          f"{ep:.1e} | {abs(j['p_mean'] - r['p_mean']) / r['p_sem_ring']:.2f} | {ev:.1e} | {yerr(j['y_final'], r['y_final']):.1e} | {per:.3e} | {rel} |")
 print(f"load at the end {load()}", file=sys.stderr)

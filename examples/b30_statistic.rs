@@ -199,6 +199,10 @@ struct Window {
     contact: Vec<f64>,
     /// Σ_i ∫ v_i² dt per batch.
     v2: Vec<f64>,
+    /// ∫ P_j dt per contact.
+    per_contact: Vec<f64>,
+    /// ∫ v_i² dt per blade.
+    per_blade: Vec<f64>,
     input_work: f64,
     viscous: f64,
     delta_mech: f64,
@@ -217,6 +221,8 @@ impl Window {
         let mut w = Window {
             contact: vec![0.0; batches],
             v2: vec![0.0; batches],
+            per_contact: vec![0.0; nc],
+            per_blade: vec![0.0; sys.natural_frequencies().len()],
             ..Default::default()
         };
         for b in 0..batches {
@@ -229,8 +235,17 @@ impl Window {
                     2.0
                 } * h
                     / 3.0;
-                let p: f64 = (0..nc).map(|j| sys.contact_dissipation(j, t, y)).sum();
-                let v2: f64 = y.iter().skip(1).step_by(stride).map(|v| v * v).sum();
+                let mut p = 0.0;
+                for (j, e) in w.per_contact.iter_mut().enumerate() {
+                    let pj = sys.contact_dissipation(j, t, y);
+                    *e += weight * pj;
+                    p += pj;
+                }
+                let mut v2 = 0.0;
+                for (e, v) in w.per_blade.iter_mut().zip(y.iter().skip(1).step_by(stride)) {
+                    *e += weight * v * v;
+                    v2 += v * v;
+                }
                 w.contact[b] += weight * p;
                 w.v2[b] += weight * v2;
                 w.input_work += weight * sys.input_power(t, y);
@@ -267,10 +282,23 @@ impl Window {
         (mean, sem, vals)
     }
 
+    /// `per` summed over `blocks` contiguous blocks of the ring.
+    fn ring_blocks(per: &[f64], blocks: usize) -> Vec<f64> {
+        let n = per.len();
+        (0..blocks)
+            .map(|b| per[b * n / blocks..(b + 1) * n / blocks].iter().sum())
+            .collect()
+    }
+
     /// The JSON fields of this window (suffix `suffix`).
     fn json(&self, n: usize, length: f64, suffix: &str) -> String {
         let (p, p_sem, p_b) = Self::mean_sem(&self.contact, n, length);
         let (v2, v2_sem, v2_b) = Self::mean_sem(&self.v2, n, length);
+        // batch means over the ring (blocks of contacts, the whole window):
+        // the blades are equivalent under the running wave's cyclic symmetry
+        let b = self.contact.len();
+        let (_, p_ring, p_rb) = Self::mean_sem(&Self::ring_blocks(&self.per_contact, b), n, length);
+        let (_, v2_ring, _) = Self::mean_sem(&Self::ring_blocks(&self.per_blade, b), n, length);
         let list = |v: &[f64]| {
             v.iter()
                 .map(|x| format!("{x:e}"))
@@ -282,7 +310,8 @@ impl Window {
              \"v_rms{s}\":{:e},\"v2_mean{s}\":{v2:e},\"v2_sem{s}\":{v2_sem:e},\
              \"v2_batches{s}\":[{}],\"input_work{s}\":{:e},\"viscous{s}\":{:e},\
              \"contact{s}\":{:e},\"delta_mech{s}\":{:e},\"delta_bristle{s}\":{:e},\
-             \"balance_residual{s}\":{:e}",
+             \"balance_residual{s}\":{:e},\"p_sem_ring{s}\":{p_ring:e},\
+             \"p_ring_blocks{s}\":[{}],\"v2_sem_ring{s}\":{v2_ring:e}",
             list(&p_b),
             v2.sqrt(),
             list(&v2_b),
@@ -292,6 +321,7 @@ impl Window {
             self.delta_mech,
             self.delta_bristle,
             self.residual(),
+            list(&p_rb),
             s = suffix
         )
     }
