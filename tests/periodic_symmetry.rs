@@ -162,3 +162,76 @@ fn rotating_wave_bad_input() -> Result<()> {
     let _ = PI;
     Ok(())
 }
+
+/// The initial-guess lever of matrix-free shooting (`docs/performance.md`,
+/// "Matrix-free shooting"): the rotating wave found by the reduced shooting
+/// over `τ = T/N` is a zero of the full residual `y(T) − y(0)`, so
+/// Newton–Krylov (`periodic::shoot_krylov`, an independent computation over
+/// the whole period with tangent products) started there stops at once (the
+/// one residual evaluation), and from the 15-period guess it reaches the same
+/// orbit. The leading multipliers by Arnoldi at that orbit are the reduced
+/// ones raised to `N` (`μ = ν^N`, `g = 1`).
+#[test]
+fn rotating_wave_is_the_newton_krylov_orbit_and_its_start() -> Result<()> {
+    use stickslip::periodic::{leading_multipliers, shoot_krylov, ArnoldiOptions, KrylovOptions};
+    let chain = ring(1)?;
+    let t = chain.period().ok_or(Error::NonFinite { t: 0.0 })?;
+    let t0 = 0.3;
+    let warm = solve(
+        &chain,
+        &mut Dopri5::new(Tolerances::new(1e-8, 1e-10)?),
+        &chain.rest_state(),
+        (t0, t0 + 15.0 * t),
+        &SolveOptions::new(Output::Final),
+    )?;
+    let guess = warm
+        .last_state()
+        .ok_or(Error::NonFinite { t: t0 })?
+        .to_vec();
+    let wave = RotatingWave::new(N, 2, 1)?;
+    let red = shoot_rotating_wave(
+        &chain,
+        &mut dopri()?,
+        &guess,
+        &wave,
+        &ShootingOptions::new().tolerance(1e-12)?.start_time(t0)?,
+    )?;
+    let opts = ShootingOptions::new().tolerance(1e-10)?.start_time(t0)?;
+    let from_guess = shoot_krylov(&chain, &mut dopri()?, &guess, &opts, &KrylovOptions::new())?;
+    let from_wave = shoot_krylov(&chain, &mut dopri()?, &red.y0, &opts, &KrylovOptions::new())?;
+    let scale = red.y0.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let d = red
+        .y0
+        .iter()
+        .zip(&from_guess.y0)
+        .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+    eprintln!(
+        "from the guess: {} products (GMRES {:?}), |Δy| to the rotating wave {d:e}; \
+         from the rotating wave: {} products, {} Newton steps",
+        from_guess.products, from_guess.linear_iterations, from_wave.products, from_wave.iterations
+    );
+    assert!(
+        d < 1e-8 * scale,
+        "Newton–Krylov orbit {d:e} from the rotating wave"
+    );
+    assert_eq!((from_wave.iterations, from_wave.products), (0, 1));
+    assert!(from_guess.products > 1);
+    let lead = leading_multipliers(
+        &chain,
+        &mut dopri()?,
+        t0,
+        &from_wave.y0,
+        t,
+        &ArnoldiOptions::new().count(2)?.max_dim(2 * N)?,
+    )?;
+    for m in &lead.multipliers {
+        let near = red
+            .floquet
+            .multipliers
+            .iter()
+            .map(|x| (x - m).norm())
+            .fold(f64::INFINITY, f64::min);
+        assert!(near < 1e-7, "Ritz value {m} is {near:e} from every ν^N");
+    }
+    Ok(())
+}
