@@ -32,8 +32,11 @@
 //! orbits too.
 //!
 //! ```text
-//! cargo run --release --example lugre_orbits -- [--n 30] [--newton-picard] [--ew] [--save PATH] [--load PATH]
+//! cargo run --release --example lugre_orbits -- [--n 30] [--newton-picard] [--ew] [--skip-krylov] [--save PATH] [--load PATH]
 //! ```
+//!
+//! `--skip-krylov` leaves out Newton–Krylov from the guess (the rotating
+//! wave and the other requested solvers only).
 //!
 //! `--save PATH` writes the orbits found (JSON lines `{"name", "y0"}`);
 //! `--load PATH` reads them instead of shooting again (the analysis only).
@@ -55,7 +58,7 @@ use stickslip::prelude::*;
 use stickslip::system::{ChainParams, OdeSystem};
 
 const USAGE: &str =
-    "usage: lugre_orbits [--n N] [--newton-picard] [--ew] [--save PATH] [--load PATH]";
+    "usage: lugre_orbits [--n N] [--newton-picard] [--ew] [--skip-krylov] [--save PATH] [--load PATH]";
 
 /// Temporal harmonics of the Fourier content, samples per period.
 const HARMONICS: usize = 8;
@@ -271,6 +274,7 @@ fn run(
     n: usize,
     newton_picard: bool,
     ew: bool,
+    skip_krylov: bool,
     save: Option<&str>,
     load: Option<&str>,
 ) -> Result<String, Box<dyn std::error::Error>> {
@@ -356,15 +360,17 @@ fn run(
                 &mut fields,
             )?;
         }
-        krylov(
-            &s,
-            &opts,
-            "krylov",
-            &guess,
-            &KrylovOptions::new(),
-            &mut orbits,
-            &mut fields,
-        )?;
+        if !skip_krylov {
+            krylov(
+                &s,
+                &opts,
+                "krylov",
+                &guess,
+                &KrylovOptions::new(),
+                &mut orbits,
+                &mut fields,
+            )?;
+        }
         if ew {
             krylov(
                 &s,
@@ -483,7 +489,7 @@ fn run(
 
 fn main() -> ExitCode {
     let mut args = std::env::args().skip(1);
-    let (mut n, mut np, mut ew) = (30usize, false, false);
+    let (mut n, mut np, mut ew, mut skip) = (30usize, false, false, false);
     let (mut save, mut load) = (None, None);
     while let Some(a) = args.next() {
         match a.as_str() {
@@ -496,6 +502,7 @@ fn main() -> ExitCode {
             },
             "--newton-picard" => np = true,
             "--ew" => ew = true,
+            "--skip-krylov" => skip = true,
             "--save" => save = args.next(),
             "--load" => load = args.next(),
             "--help" | "-h" => {
@@ -508,7 +515,7 @@ fn main() -> ExitCode {
             }
         }
     }
-    match run(n, np, ew, save.as_deref(), load.as_deref()) {
+    match run(n, np, ew, skip, save.as_deref(), load.as_deref()) {
         Ok(line) => {
             println!("{line}");
             ExitCode::SUCCESS

@@ -30,7 +30,12 @@
 //! sufficient decrease `‖R(y + λδ)‖₂ ≤ (1 − 10⁻⁴ λ (1 − η_k)) ‖R(y)‖₂`
 //! (Eisenstat & Walker, *SIAM J. Optim.* 4, 1994). From a guess far from an
 //! unstable orbit the two can end on different periodic orbits
-//! (the 30-blade LuGre chain of `examples/periodic_cost.rs`). GMRES converges fast
+//! (the 30-blade LuGre chain of `examples/periodic_cost.rs`: both
+//! symmetry-broken, `examples/lugre_orbits.rs`). On a tuned cyclic chain the
+//! discrete rotating wave of [`super::shoot_rotating_wave`] (shooting over
+//! `T/N`) is a zero of the same residual; started there, Newton–Krylov took
+//! one product (the residual) on the 6-blade ring of
+//! `tests/periodic_symmetry.rs` and on that 30-blade chain. GMRES converges fast
 //! when the multipliers cluster away from `1`: `M − I` then has its spectrum
 //! near `−1`.
 //!
