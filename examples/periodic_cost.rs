@@ -190,6 +190,7 @@ fn run<L: FrictionLaw + Clone>(
         (vec![], None, 0, 0, 0);
     let (mut full_k, mut straddling, mut steps_rk, mut retakes_k, mut landings) =
         (vec![], None, 0, 0, 0);
+    let mut kink_counts = stickslip::periodic::KinkLandingCounts::default();
     for _ in 0..repeat.max(1) {
         if explicit {
             let (s, tr) = timed(|| {
@@ -235,6 +236,7 @@ fn run<L: FrictionLaw + Clone>(
         steps_rk = Stepper::stats(&rk).accepted;
         retakes_k = rk.column_retakes();
         landings = rk.kink_landings();
+        kink_counts = rk.kink_landing_counts();
         straddling = Some(fk.monodromy);
         let mut re = Rodas4Variational::new(Rodas4::new(tol))
             .with_column_weighting(ColumnWeighting::Entrywise);
@@ -323,7 +325,8 @@ fn run<L: FrictionLaw + Clone>(
          \"kink_steps\": {steps_rk}, \"kink_retakes\": {retakes_k}, \
          \"kink_deviation\": {deviation_k:.1e}, \
          \"kink_bit_identical\": {straddling_identical}, \
-         \"kink_stepping_speedup\": {:.2}",
+         \"kink_stepping_speedup\": {:.2}, \"kink_grouped\": {}, \"kink_floored\": {}, \
+         \"kink_fallbacks\": {}",
         if explicit { "arctangent" } else { "lugre" },
         chain.dim(),
         fr / pr,
@@ -335,6 +338,9 @@ fn run<L: FrictionLaw + Clone>(
         fbk / fr,
         fk / pr,
         fr / fk,
+        kink_counts.grouped,
+        kink_counts.floored,
+        kink_counts.fallbacks,
     );
     if let Some((a, b, c)) = kink_tight {
         line += &format!(
@@ -975,11 +981,15 @@ fn run_accuracy<L: FrictionLaw + Clone>(
             lines.push(format!(
                 "{{\"mode\": \"accuracy\", \"blades\": {n}, \"path\": \"{}\", \"rtol\": {rtol:e}, \
                  \"error\": {e:.2e}, \"steps\": {}, \"retakes\": {}, \"landings\": {}, \
+                 \"grouped\": {}, \"floored\": {}, \"fallbacks\": {}, \
                  \"wall_s\": {s:.4}, \"ratio\": {:.1}}}",
                 path.name(),
                 Stepper::stats(&r).accepted,
                 r.column_retakes(),
                 r.kink_landings(),
+                r.kink_landing_counts().grouped,
+                r.kink_landing_counts().floored,
+                r.kink_landing_counts().fallbacks,
                 s / plain_s
             ));
         }

@@ -181,6 +181,25 @@ fn no_allocation_per_step_after_warm_up() -> Result<()> {
             "Rodas4Variational allocated {n} times up to t = {}",
             rv.t()
         );
+        // the same with kink stepping (landings on the v_rel = 0 crossings)
+        let mut rv = Rodas4Variational::new(Rodas4::new(tol)).with_kink_stepping();
+        rv.init(&var, 0.0, &z0, 1e3)?;
+        for _ in 0..50 {
+            rv.step(&var)?;
+        }
+        let (landings, region) = (rv.kink_landings(), Region::new(GLOBAL));
+        for _ in 0..300 {
+            rv.step(&var)?;
+        }
+        let change = region.change();
+        let n = change.allocations + change.reallocations;
+        assert!(rv.kink_landings() > landings, "no landing in the window");
+        assert_eq!(
+            n,
+            0,
+            "Rodas4Variational with kink stepping allocated {n} times up to t = {}",
+            rv.t()
+        );
     }
     // Rodas4 with the dense LU (the model has no block structure)
     let mut rodas = Rodas4::new(tol);

@@ -241,14 +241,31 @@ fn lugre_chain_monodromy_column_weightings_match_dopri5() -> Result<()> {
             Stepper::stats(&r).accepted,
         ));
     }
+    // kink stepping (steps landed just past every v_rel = 0 crossing): at
+    // least as accurate as the straddling steps at the same tolerance
+    let mut kinks = vec![];
+    for w in [ColumnWeighting::ColumnNorm, ColumnWeighting::Entrywise] {
+        let mut r = rodas(1e-8)?.with_column_weighting(w).with_kink_stepping();
+        let m = monodromy(&chain, &mut r, t0, &y0, t)?.monodromy;
+        kinks.push((
+            (&m - &reference).norm() / scale,
+            Stepper::stats(&r).accepted,
+            r.kink_landing_counts().fallbacks,
+        ));
+    }
     let mut s = rodas(1e-8)?.without_column_error_test();
     let ms = monodromy(&chain, &mut s, t0, &y0, t)?.monodromy;
     let es = (&ms - &reference).norm() / scale;
     eprintln!(
-        "LuGre N = 3: (deviation, steps) column norm / entrywise {errors:?}, state steps {es:e}"
+        "LuGre N = 3: (deviation, steps) column norm / entrywise {errors:?}, state steps {es:e}; \
+         kink stepping (deviation, steps, fallbacks) {kinks:?}"
     );
     for (e, _) in &errors {
         assert!(*e < 1e-6, "{errors:?}");
+    }
+    for ((e, _, fallbacks), (e_straddling, _)) in kinks.iter().zip(&errors) {
+        assert!(*e < 1e-6 && e <= e_straddling, "{kinks:?} {errors:?}");
+        assert_eq!(*fallbacks, 0, "{kinks:?}");
     }
     Ok(())
 }

@@ -22,7 +22,7 @@
 use std::f64::consts::PI;
 
 use nalgebra::{DMatrix, Matrix2};
-use stickslip::integrate::{solve, Output, Rodas4, SolveOptions, Stepper, Tolerances};
+use stickslip::integrate::{solve, Dopri5, Output, Rodas4, SolveOptions, Stepper, Tolerances};
 use stickslip::periodic::{monodromy, Rodas4Variational};
 use stickslip::prelude::*;
 use stickslip::system::{ChainParams, OdeJacobian, OdeSystem};
@@ -183,6 +183,58 @@ fn two_crossings_in_one_step_are_landed_on_one_after_the_other() -> Result<()> {
     );
     assert!(e0 < 1e-8 && e1 < 1e-8, "{e0:e} {e1:e}");
     assert!(off < 1e-12, "{off:e}");
+    Ok(())
+}
+
+/// Two oscillators whose velocity zeros are `gap` apart. At `0` and `4e-15`
+/// (below the sliver floor: `1e-9` of the state's step or 16 ulps of the
+/// time, `1e-14` there, where the state's own steps across the kink are
+/// about `4e-6`) the two crossings of each pair are landed on
+/// **together**, once per pair (a group); at `1e-10` (above it) one after
+/// the other, with a `1e-10` step between them. Against the closed-form blocks and against
+/// Dopri5 on the variational system at rtol 1e-12 (an independent method:
+/// explicit, error-controlled over every column, no kink stepping).
+#[test]
+fn crossings_within_the_sliver_floor_are_landed_on_as_one_group() -> Result<()> {
+    let sys = HalfDamped {
+        m: 2,
+        zeta: ZETA,
+        touch: false,
+    };
+    for (gap, grouped) in [(0.0, true), (4e-15, true), (1e-10, false)] {
+        let (a, ea) = start_and_monodromy(0.3);
+        let (b, eb) = start_and_monodromy(0.3 + gap);
+        let y0 = [a[0], a[1], b[0], b[1]];
+        let mut r = rodas(1e-10)?;
+        let m = monodromy(&sys, &mut r, 0.0, &y0, 2.0 * tau())?.monodromy;
+        let mut d = Dopri5::new(Tolerances::new(1e-12, 1e-14)?).stiffness_test(None);
+        let md = monodromy(&sys, &mut d, 0.0, &y0, 2.0 * tau())?.monodromy;
+        let (e0, e1) = (block_error(&m, 0, &ea), block_error(&m, 1, &eb));
+        let e_dopri = (&m - &md).norm() / md.norm();
+        let dopri_exact = block_error(&md, 0, &ea).max(block_error(&md, 1, &eb));
+        let c = r.kink_landing_counts();
+        let retakes = r.column_retakes();
+        eprintln!(
+            "gap {gap:e}: errors {e0:.2e} {e1:.2e}, vs Dopri5 {e_dopri:.2e} (Dopri5 vs closed \
+             form {dopri_exact:.2e}); {} steps, {retakes} retakes, {c:?}",
+            Stepper::stats(&r).accepted,
+        );
+        // two pairs of crossings inside the period: grouped, one landing per
+        // pair, the earlier crossing of the pair counted as grouped; apart,
+        // one landing per crossing (once more after a landed step the
+        // columns' test shortened)
+        if grouped {
+            assert!((2..=2 + retakes).contains(&c.landings), "{c:?}");
+            assert_eq!(c.grouped, 2, "{c:?}");
+        } else {
+            assert!((4..=4 + retakes).contains(&c.landings), "{c:?}");
+            assert_eq!(c.grouped, 0, "{c:?}");
+        }
+        assert_eq!(c.fallbacks, 0, "{c:?}");
+        assert!(e0 < 1e-9 && e1 < 1e-9, "{e0:e} {e1:e}");
+        assert!(dopri_exact < 1e-9, "{dopri_exact:e}");
+        assert!(e_dopri < 1e-9, "{e_dopri:e}");
+    }
     Ok(())
 }
 

@@ -54,9 +54,21 @@ pub const MAX_KINKS_PER_STATE: usize = 16;
 /// Columns propagated together, interleaved (the remainder 4, 2, 1 at a time).
 const CHUNK: usize = 8;
 
-/// Most retakes of a step landed on a kink crossing whose retaken state is
-/// not yet past the kink (each moves the landing a little later).
-const MAX_NUDGES: usize = 3;
+/// Most Newton iterations (each a retake of the state step) that move the
+/// end of a step landed on a kink crossing onto the crossing.
+const MAX_LANDING_ITERATIONS: usize = 10;
+
+/// Kink crossings closer than this fraction of the state's step to one
+/// another (a chain of them) are landed on together, and no landed step is
+/// shorter than it (the landing is then moved to this distance from the
+/// step's start): the sliver of the step on the wrong side of a kink is at
+/// most this long (times the group's size), an error of at most
+/// `SLIVER_FRACTION h ‖ΔJ‖ ‖φ‖` per crossing.
+const SLIVER_FRACTION: f64 = 1e-9;
+
+/// Tolerance of the landing: the landed step ends past the crossing by at
+/// most this fraction of the state's step (or a few ulps of the time).
+const LANDING_TOL: f64 = 1e-12;
 
 /// Largest shift of a stage argument towards the step's start (as a fraction
 /// of its distance) that puts it back on the step's side of a kink.
@@ -481,6 +493,35 @@ pub struct Rodas4Variational {
     ybuf: Vec<f64>,
     /// Steps shortened onto a kink crossing.
     landings: usize,
+    /// Side (sign) of every kink indicator at the current time (`0`
+    /// undecided); the indicators exactly on their surface keep the side
+    /// they had.
+    side_now: Vec<f64>,
+    /// Crossings `(time, indicator)` of the last state step (scratch).
+    crossings: Vec<(f64, usize)>,
+    /// Crossings landed on together with another one (groups).
+    grouped: usize,
+    /// Landings held at the sliver floor after the step's start.
+    floored: usize,
+    /// Landings given up (the step straddles the crossing).
+    fallbacks: usize,
+}
+
+/// Counts of [`Rodas4Variational`]'s kink stepping since `init`
+/// ([`Rodas4Variational::kink_landing_counts`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct KinkLandingCounts {
+    /// Steps shortened to end just past a crossing (or a group of them).
+    pub landings: usize,
+    /// Crossings landed on together with a later one of the same group
+    /// (within the sliver floor of each other).
+    pub grouped: usize,
+    /// Landings held at the sliver floor after the step's start (a crossing
+    /// closer to it than that, passed by at most the floor).
+    pub floored: usize,
+    /// Landings given up because the retaken end did not get past the
+    /// crossing: the step straddles it (the columns' error test guards it).
+    pub fallbacks: usize,
 }
 
 /// How [`Rodas4Variational`] solves the variational columns with a step's
@@ -551,6 +592,11 @@ impl Rodas4Variational {
             kinks: Vec::new(),
             ybuf: Vec::new(),
             landings: 0,
+            side_now: Vec::new(),
+            crossings: Vec::new(),
+            grouped: 0,
+            floored: 0,
+            fallbacks: 0,
         }
     }
     /// The state integrator.
@@ -640,6 +686,25 @@ impl Rodas4Variational {
     /// indicator.
     pub fn kink_landings(&self) -> usize {
         self.landings
+    }
+    /// What kink stepping did since `init`: landings, crossings landed on
+    /// together with another one, landings held at the sliver floor, and
+    /// landings given up (the crossing straddled).
+    ///
+    /// ```
+    /// use stickslip::integrate::{Rodas4, Tolerances};
+    /// use stickslip::periodic::{KinkLandingCounts, Rodas4Variational};
+    /// let r = Rodas4Variational::new(Rodas4::new(Tolerances::new(1e-8, 1e-10)?));
+    /// assert_eq!(r.kink_landing_counts(), KinkLandingCounts::default());
+    /// # Ok::<(), stickslip::Error>(())
+    /// ```
+    pub fn kink_landing_counts(&self) -> KinkLandingCounts {
+        KinkLandingCounts {
+            landings: self.landings,
+            grouped: self.grouped,
+            floored: self.floored,
+            fallbacks: self.fallbacks,
+        }
     }
     #[cfg(test)]
     fn without_coupling(self) -> Self {
@@ -736,19 +801,10 @@ impl Work {
                 })
             }
         };
-        // the step's side of every kink indicator (kink stepping only): the
-        // stage Jacobians are one-sided limits from there
+        // the step's side of every kink indicator (kink stepping only, set
+        // at the step's start): the stage Jacobians are one-sided limits
+        // from there
         let kinked = !self.sides.is_empty();
-        for (i, side) in self.sides.iter_mut().enumerate() {
-            let g = sys.jacobian_kink(i, t0, y0);
-            *side = if g > 0.0 {
-                1.0
-            } else if g < 0.0 {
-                -1.0
-            } else {
-                0.0
-            };
-        }
         // stage Jacobians J(t₀ + α_s h, Y_s), Y_s = y₀ + Σ a_sj k_j
         for s in 0..6 {
             self.ytmp.copy_from_slice(y0);
@@ -1017,6 +1073,9 @@ impl Rodas4Variational {
         self.z_prev = z0.to_vec();
         self.retakes = 0;
         self.landings = 0;
+        self.grouped = 0;
+        self.floored = 0;
+        self.fallbacks = 0;
         let kinks = if self.kink_stepping {
             var.base().jacobian_kinks()
         } else {
@@ -1029,6 +1088,8 @@ impl Rodas4Variational {
             });
         }
         self.kinks = vec![0.0; kinks];
+        self.side_now = vec![0.0; kinks];
+        self.crossings = Vec::with_capacity(kinks);
         self.work.sides = vec![0.0; kinks];
         self.work.mix = vec![0.0; if kinks > 0 { n } else { 0 }];
         self.ybuf = vec![0.0; if kinks > 0 { n } else { 0 }];
@@ -1037,40 +1098,63 @@ impl Rodas4Variational {
         Ok(())
     }
 
-    /// The kink indicators at the current state into `self.kinks`.
+    /// The kink indicators at the current state into `self.kinks`, and
+    /// their sides into `self.side_now` (an indicator exactly on its
+    /// surface keeps its side).
     fn read_kinks<S: OdeJacobian + ?Sized>(&mut self, sys: &S) {
         let (t, y) = (self.rodas.t(), self.rodas.state());
-        for (k, g) in self.kinks.iter_mut().enumerate() {
+        for (k, (g, side)) in self.kinks.iter_mut().zip(&mut self.side_now).enumerate() {
             *g = sys.jacobian_kink(k, t, y);
+            if *g > 0.0 {
+                *side = 1.0;
+            } else if *g < 0.0 {
+                *side = -1.0;
+            }
         }
     }
 
-    /// After an accepted state step: where a kink indicator changed sign
-    /// over it, the step is retaken to end on the earliest zero crossing
-    /// (located on the step's dense output), a little later if the retaken
-    /// state is not yet past it. Returns whether the step now ends on a
-    /// crossing (shortened onto it, or ending on it already).
+    /// After an accepted state step: where kink indicators changed side
+    /// over it, the step is retaken to end just past the earliest crossing
+    /// (or group of crossings), located on the step's dense output and then
+    /// by Newton on the retaken step's end. Returns whether the step now
+    /// ends on a crossing (shortened onto it, or ending on it already).
+    ///
+    /// * Crossings are those indicators whose side at the step's start
+    ///   (`work.sides`) differs from their sign at its end.
+    /// * A chain of crossings each within `SLIVER_FRACTION h` of the previous
+    ///   one is a **group**, landed on once at its last crossing: all of them
+    ///   change side together, the earlier ones having been stepped over with
+    ///   the start side's Jacobian for at most the group's span.
+    /// * The landing is never earlier than `SLIVER_FRACTION h` after the
+    ///   step's start (no sliver steps; a crossing that close is passed by
+    ///   at most that much).
+    /// * Newton: `t ← t − κ(t)/κ̇` with `κ(t)` the indicator at the end of
+    ///   the step retaken to `t` and `κ̇` its slope on the dense output at
+    ///   the located crossing, aimed half of `LANDING_TOL h` past the root,
+    ///   until the end is past it by at most `LANDING_TOL h`. An end not
+    ///   past the crossing after `MAX_LANDING_ITERATIONS` falls back to the
+    ///   whole step (the crossing is straddled; the columns' error test
+    ///   still guards it).
     fn land_on_kink<S: OdeJacobian + ?Sized>(&mut self, sys: &S) -> Result<bool> {
         let (tp, tn) = (self.rodas.t_prev(), self.rodas.t());
-        let slack = 64.0 * f64::EPSILON * tn.abs().max(1.0);
-        let mut first: Option<(f64, usize, f64)> = None;
+        let h = tn - tp;
+        let ulp = f64::EPSILON * tn.abs().max(1.0);
+        let floor = (SLIVER_FRACTION * h).max(16.0 * ulp);
+        self.crossings.clear();
         for k in 0..self.kinks.len() {
-            let g0 = self.kinks[k];
+            let side = self.work.sides[k];
             let g1 = sys.jacobian_kink(k, tn, self.rodas.state());
-            if (g0 * g1).is_nan() || g0 * g1 >= 0.0 {
-                // no sign change at the ends (a touch without crossing, a
-                // zero at an end, or a non-finite value left to the state)
+            if side == 0.0 || !(side * g1 < 0.0) {
+                // no change of side (or undecided, or a non-finite value
+                // left to the state)
                 continue;
             }
-            let (mut b, mut gb) = (tn, g1);
-            if let Some((tc, _, _)) = first {
-                self.rodas.interpolate(tc, &mut self.ybuf)?;
-                let gc = sys.jacobian_kink(k, tc, &self.ybuf);
-                if (g0 * gc).is_nan() || g0 * gc >= 0.0 {
-                    continue; // crosses at or after the earliest crossing so far
-                }
-                (b, gb) = (tc, gc);
-            }
+            let g0 = self.kinks[k];
+            let g0 = if side * g0 > 0.0 {
+                g0
+            } else {
+                side * f64::MIN_POSITIVE
+            };
             let (rodas, ybuf) = (&self.rodas, &mut self.ybuf);
             let tc = locate(
                 |t| {
@@ -1079,35 +1163,96 @@ impl Rodas4Variational {
                 },
                 tp,
                 g0,
-                b,
-                gb,
+                tn,
+                g1,
             )?;
-            first = Some((tc, k, (g1 - g0) / (tn - tp)));
+            self.crossings.push((tc, k));
         }
-        let Some((tc, k, slope)) = first else {
-            return Ok(false);
-        };
-        if tc <= tp {
+        if self.crossings.is_empty() {
             return Ok(false);
         }
-        if tn - tc <= slack {
-            return Ok(true); // on the step's end already
+        self.crossings.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+        let mut m = 1;
+        while m < self.crossings.len() && self.crossings[m].0 - self.crossings[m - 1].0 <= floor {
+            m += 1;
         }
-        let g0 = self.kinks[k];
-        let mut t_land = tc;
-        for _ in 0..MAX_NUDGES {
-            Integrator::<S>::retake(&mut self.rodas, sys, t_land)?;
-            let g = sys.jacobian_kink(k, t_land, self.rodas.state());
-            if g0 * g < 0.0 {
+        let (tc, k) = self.crossings[m - 1];
+        let t_min = tp + floor;
+        if tn - tc <= floor || tn - t_min <= floor {
+            // the step ends on (past) the group already, or is too short to
+            // be cut
+            return Ok(true);
+        }
+        let side = self.work.sides[k];
+        // the indicator's slope at the crossing, on the step's dense output
+        // (central difference inside the step)
+        let d = (1e-6 * h).max(64.0 * ulp);
+        let (ta, tb) = ((tc - d).max(tp), (tc + d).min(tn));
+        self.rodas.interpolate(ta, &mut self.ybuf)?;
+        let ga = sys.jacobian_kink(k, ta, &self.ybuf);
+        self.rodas.interpolate(tb, &mut self.ybuf)?;
+        let gb = sys.jacobian_kink(k, tb, &self.ybuf);
+        let mut slope = (gb - ga) / (tb - ta);
+        if !(slope * side < 0.0) {
+            // not moving towards the far side there: the chord of the step
+            slope = (sys.jacobian_kink(k, tn, self.rodas.state()) - self.kinks[k]) / h;
+        }
+        let tol_t = (LANDING_TOL * h).max(4.0 * ulp);
+        // aimed this far past the root: half the tolerance, or the time the
+        // indicator takes to move by its rounding level (taken as 4 ulps of
+        // the state's largest entry); quadrupled whenever the end is still
+        // not past it
+        let noise = 4.0
+            * f64::EPSILON
+            * self
+                .rodas
+                .state()
+                .iter()
+                .fold(0.0f64, |m, v| m.max(v.abs()));
+        let mut aim = (0.5 * tol_t).max(noise / slope.abs());
+        if !aim.is_finite() {
+            aim = 0.5 * tol_t;
+        }
+        let mut t_land = tc.max(t_min);
+        Integrator::<S>::retake(&mut self.rodas, sys, t_land)?;
+        let mut g = sys.jacobian_kink(k, t_land, self.rodas.state());
+        let mut past = side * g < 0.0;
+        for _ in 0..MAX_LANDING_ITERATIONS {
+            // estimated root − t_land
+            let shift = -g / slope;
+            if past && (shift >= -(tol_t + 2.0 * aim) || t_land <= t_min) {
                 break;
             }
-            // the retaken state is short of the kink by |g|: land later
-            let next = t_land + 2.0 * g.abs() / slope.abs() + slack;
-            if next.is_nan() || next >= tn - slack {
+            let mut next = t_land + shift + aim;
+            if !next.is_finite() {
                 break;
+            }
+            if !past {
+                next = next.max(t_land + aim);
+                aim *= 4.0;
+            }
+            next = next.max(t_min);
+            if next >= tn - floor {
+                next = tn;
             }
             t_land = next;
+            Integrator::<S>::retake(&mut self.rodas, sys, t_land)?;
+            g = sys.jacobian_kink(k, t_land, self.rodas.state());
+            past = side * g < 0.0;
+            if t_land == tn {
+                break;
+            }
         }
+        if !past {
+            // give the landing up: the whole step, straddling the crossing
+            Integrator::<S>::retake(&mut self.rodas, sys, tn)?;
+            self.fallbacks += 1;
+            return Ok(false);
+        }
+        if t_land <= t_min {
+            self.floored += 1;
+        }
+        self.grouped += m - 1;
         self.landings += 1;
         Ok(true)
     }
@@ -1118,6 +1263,8 @@ impl Rodas4Variational {
         V: Augmented<S>,
     {
         self.check("step", var)?;
+        // the indicators' sides at the step's start (kink stepping)
+        self.work.sides.copy_from_slice(&self.side_now);
         let before = Stepper::stats(&self.rodas).accepted;
         Integrator::<S>::step(&mut self.rodas, var.base())?;
         if Stepper::stats(&self.rodas).accepted != before {

@@ -100,7 +100,8 @@ use crate::system::{BlockTridiagonal, OdeJacobian, OdeSystem};
 
 mod implicit;
 pub use implicit::{
-    ColumnSolve, ColumnWeighting, Rodas4Variational, MAX_DENSE_VARIATIONAL_DIM, MAX_KINKS_PER_STATE,
+    ColumnSolve, ColumnWeighting, KinkLandingCounts, Rodas4Variational, MAX_DENSE_VARIATIONAL_DIM,
+    MAX_KINKS_PER_STATE,
 };
 
 /// A system whose right-hand side depends on one scalar parameter `p` (the
