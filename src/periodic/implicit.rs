@@ -407,14 +407,24 @@ struct Work {
 /// **Kink stepping.** A system whose Jacobian jumps on surfaces where `F`
 /// stays continuous names them by indicator functions
 /// ([`OdeJacobian::jacobian_kinks`]; the chains with a LuGre law: every
-/// `v_rel,j`). After each accepted state step the indicators' signs at the
-/// step's ends are compared (`O(N)`); where one changed, its zero is located
-/// on the step's dense output (Illinois regula falsi, bounded) and the step
-/// is retaken to end on the earliest crossing
-/// ([`Self::kink_landings`] counts them), so that no step's stage Jacobians
-/// straddle the jump: they are the one-sided limits of the step's side (a
-/// stage argument a rounding error beyond the surface is moved back along
-/// the segment to the step's start). The saltation matrix of such a
+/// `v_rel,j`). Each indicator's side is kept from step to step; after each
+/// accepted state step the sides at its end are compared with those at its
+/// start (`O(N)`); where one changed, its zero is located on the step's
+/// dense output (Illinois regula falsi, bounded), and the step is retaken to
+/// end **just past the earliest crossing**: Newton on the indicator at the
+/// retaken step's end (slope from the dense output), aimed past the root by
+/// the time the indicator takes to leave its rounding level, to within
+/// `1e-12 h` ([`Self::kink_landings`] counts the landings,
+/// [`Self::kink_landing_counts`] the groups, floors and fallbacks). So no
+/// step's stage Jacobians straddle the jump: they are the one-sided limits
+/// of the step's side (a stage argument a rounding error beyond the surface
+/// is moved back along the segment to the step's start). Crossings within
+/// `1e-9 h` (or 16 ulps of `t`) of one another are landed on once, at the
+/// last of them (a group), and no landed step is shorter than that floor:
+/// the sliver stepped with the other side's Jacobian is at most that long,
+/// an error of at most `1e-9 h ‖ΔJ‖ ‖φ‖` per crossing. If the retaken end
+/// does not get past the crossing, the whole step is kept (it straddles
+/// the crossing; the columns' error test guards it). The saltation matrix of such a
 /// crossing is the identity, since the vector field has no jump,
 /// `f⁺ − f⁻ = 0` (Leine & Nijmeijer, *Dynamics and Bifurcations of
 /// Non-Smooth Mechanical Systems*, 2004, ch. 7): the columns go on
@@ -422,8 +432,9 @@ struct Work {
 /// one indicator within one step, are not seen (the columns' error test
 /// still guards those steps). Systems without indicators (the default, e.g.
 /// the arctangent law) are stepped exactly as without this, bit for bit.
-/// Off by default ([`Self::with_kink_stepping`]): at equal tolerances it is
-/// less accurate than the straddling steps on the LuGre chains. **Cost per step:** up to 13 extra
+/// Off by default ([`Self::with_kink_stepping`]); on the LuGre chains it is
+/// now more accurate than the straddling steps at the same tolerance, with
+/// fewer steps (`docs/performance.md`, kink stepping). **Cost per step:** up to 13 extra
 /// Jacobian evaluations (the six stages, `∂J/∂t` and the six differences
 /// along `k_s`; `O(N)` each on a chain) and, per column, 11 structured
 /// products (stage 1 multiplies `φ₀` by `J(t₀, y₀) + B_1` at once) and 6
@@ -659,10 +670,10 @@ impl Rodas4Variational {
         self.retakes
     }
     /// Ends the steps on the zero crossings of the system's kink indicators
-    /// ([`OdeJacobian::jacobian_kinks`]; off by default). On the LuGre chain
-    /// it takes fewer steps and retakes than the straddling default, but at
-    /// the same tolerances it is less accurate (`docs/performance.md`,
-    /// monodromy section); a no-op for systems without indicators.
+    /// ([`OdeJacobian::jacobian_kinks`]; off by default). On the LuGre chains
+    /// it takes fewer steps and retakes than the straddling default and, at
+    /// the same tolerance, is more accurate (`docs/performance.md`, kink
+    /// stepping); a no-op for systems without indicators.
     ///
     /// ```
     /// use stickslip::integrate::{Rodas4, Tolerances};
@@ -1144,7 +1155,8 @@ impl Rodas4Variational {
         for k in 0..self.kinks.len() {
             let side = self.work.sides[k];
             let g1 = sys.jacobian_kink(k, tn, self.rodas.state());
-            if side == 0.0 || !(side * g1 < 0.0) {
+            let change = side * g1;
+            if side == 0.0 || change.is_nan() || change >= 0.0 {
                 // no change of side (or undecided, or a non-finite value
                 // left to the state)
                 continue;
@@ -1193,7 +1205,8 @@ impl Rodas4Variational {
         self.rodas.interpolate(tb, &mut self.ybuf)?;
         let gb = sys.jacobian_kink(k, tb, &self.ybuf);
         let mut slope = (gb - ga) / (tb - ta);
-        if !(slope * side < 0.0) {
+        let towards = slope * side;
+        if towards.is_nan() || towards >= 0.0 {
             // not moving towards the far side there: the chord of the step
             slope = (sys.jacobian_kink(k, tn, self.rodas.state()) - self.kinks[k]) / h;
         }
