@@ -25,6 +25,7 @@
 //! cargo run --release --example disk_model_forms -- --quick   # coarse, ~1/10 of the time
 //! cargo run --release --example disk_model_forms -- --out docs/figures --only sweep1:0.49,sweep1:0.7 --form jenkins
 //! cargo run --release --example disk_model_forms -- --diagnose sweep1:0.49,sweep1:0.7
+//! cargo run --release --example disk_model_forms -- --audit sweep1:0.49,sweep1:0.7
 //! ```
 //!
 //! `--only LIST` reruns only the runs picked (`sweepND:RATIO`, `caseND:RATIO`;
@@ -33,7 +34,12 @@
 //! Jenkins runs and prints every dissipation sample below −10⁻¹² with the
 //! contact's mode, force, slip guard `m·ṡ` on the sample and on an accurately
 //! integrated state, the switches nearby, and an energy audit of the window,
-//! at the study's tolerances and at rtol 10⁻¹⁰ (nothing written).
+//! at the study's tolerances and at rtol 10⁻¹⁰ (nothing written). `--audit LIST`
+//! measures the energy balance `W_in = W_visc + Σ E_j + ΔE_stored` of the
+//! runs' measuring windows for every form (`--form` to narrow, `series` for
+//! form (iv)), the window integrated again from the run-in's state at each
+//! rtol of `--audit-rtol` and panel count per period of `--audit-spp`
+//! (`model_forms::energy_audit`; nothing written).
 
 mod support;
 
@@ -158,6 +164,9 @@ impl Pick {
 struct Selection {
     only: Option<Vec<Pick>>,
     diagnose: Option<Vec<Pick>>,
+    audit: Option<Vec<Pick>>,
+    audit_rtol: Option<Vec<f64>>,
+    audit_spp: Option<Vec<usize>>,
     form: Option<Form>,
 }
 
@@ -165,10 +174,15 @@ const USAGE: &str = "selection:\n  \
     --only LIST      only these runs, e.g. sweep1:0.49,sweep1:0.7,case2:0.56 (pulses, the\n                   \
                      study's Ω_ref and transient); their rows in the existing CSV files\n                   \
                      are replaced, the other rows kept; figures not redrawn\n  \
-    --form F         with --only: this form only (preset, kappa0, jenkins)\n  \
+    --form F         with --only or --audit: this form only (preset, kappa0, jenkins;\n                   \
+                     series with --audit)\n  \
     --diagnose LIST  Jenkins runs: every dissipation sample below −1e-12 examined (mode,\n                   \
                      guard on the sample and on an accurately integrated state, switches\n                   \
-                     nearby), at the study's tolerances and at rtol 1e-10; nothing written";
+                     nearby), at the study's tolerances and at rtol 1e-10; nothing written\n  \
+    --audit LIST     energy audit W_in = W_visc + ΣE + ΔE_stored of the runs' windows, every\n                   \
+                     form (or --form): run-in at the study's tolerances, then the window\n                   \
+                     at each rtol of --audit-rtol (default 1e-7,1e-10) and panels per period\n                   \
+                     of --audit-spp (default 50,100,200,400,800,1600); nothing written";
 
 fn split_args(args: Vec<String>) -> support::Result<(Selection, Vec<String>)> {
     let mut sel = Selection::default();
@@ -196,12 +210,49 @@ fn split_args(args: Vec<String>) -> support::Result<(Selection, Vec<String>)> {
                         .collect::<support::Result<_>>()?,
                 );
             }
+            "--audit" => {
+                sel.audit = Some(
+                    value()?
+                        .split(',')
+                        .map(Pick::parse)
+                        .collect::<support::Result<_>>()?,
+                );
+            }
+            "--audit-rtol" => {
+                sel.audit_rtol = Some(
+                    value()?
+                        .split(',')
+                        .map(|v| {
+                            v.trim()
+                                .parse::<f64>()
+                                .map_err(|e| format!("--audit-rtol: {e}"))
+                        })
+                        .collect::<Result<_, _>>()?,
+                );
+            }
+            "--audit-spp" => {
+                sel.audit_spp = Some(
+                    value()?
+                        .split(',')
+                        .map(|v| {
+                            v.trim()
+                                .parse::<usize>()
+                                .map_err(|e| format!("--audit-spp: {e}"))
+                        })
+                        .collect::<Result<_, _>>()?,
+                );
+            }
             "--form" => {
                 sel.form = Some(match value()?.as_str() {
                     "preset" => Form::Preset,
                     "kappa0" => Form::NoResidual,
                     "jenkins" => Form::Jenkins,
-                    o => return Err(format!("--form: preset, kappa0 or jenkins, not `{o}`").into()),
+                    "series" => Form::Series,
+                    o => {
+                        return Err(
+                            format!("--form: preset, kappa0, jenkins or series, not `{o}`").into(),
+                        )
+                    }
                 });
             }
             "-h" | "--help" => {
@@ -211,11 +262,23 @@ fn split_args(args: Vec<String>) -> support::Result<(Selection, Vec<String>)> {
             _ => rest.push(a),
         }
     }
-    if sel.form.is_some() && sel.only.is_none() {
-        return Err("--form needs --only".into());
+    if sel.form.is_some() && sel.only.is_none() && sel.audit.is_none() {
+        return Err("--form needs --only or --audit".into());
     }
-    if sel.only.is_some() && sel.diagnose.is_some() {
-        return Err("--only and --diagnose exclude each other".into());
+    if sel.form == Some(Form::Series) && sel.audit.is_none() {
+        return Err("--form series: with --audit only (the study runs form (iv) in disk_model_forms_series)".into());
+    }
+    if [
+        sel.only.is_some(),
+        sel.diagnose.is_some(),
+        sel.audit.is_some(),
+    ]
+    .iter()
+    .filter(|&&b| b)
+    .count()
+        > 1
+    {
+        return Err("--only, --diagnose and --audit exclude each other".into());
     }
     Ok((sel, rest))
 }
@@ -271,6 +334,75 @@ fn diagnose(picks: &[Pick], case_len: &Lengths, sweep_len: &Lengths) -> support:
                     s.switches.0,
                     s.switches.1,
                     s.others
+                );
+            }
+        }
+    }
+    Ok(())
+}
+
+/// `--audit`: the energy balance of the picked runs' windows, per form, at
+/// each rtol and panel count (`model_forms::energy_audit`).
+fn audit(
+    picks: &[Pick],
+    sel: &Selection,
+    case_len: &Lengths,
+    sweep_len: &Lengths,
+) -> support::Result<()> {
+    let rtols = sel.audit_rtol.clone().unwrap_or(vec![1e-7, 1e-10]);
+    let spps = sel
+        .audit_spp
+        .clone()
+        .unwrap_or(vec![50, 100, 200, 400, 800, 1600]);
+    let grid: Vec<(f64, usize)> = rtols
+        .iter()
+        .flat_map(|&r| spps.iter().map(move |&s| (r, s)))
+        .collect();
+    let forms: Vec<Form> = match sel.form {
+        Some(f) => vec![f],
+        None => Form::ALL.to_vec(),
+    };
+    for p in picks {
+        let len = if p.sweep { sweep_len } else { case_len };
+        for &form in &forms {
+            let start = std::time::Instant::now();
+            let job = Job::new(form, Forcing::Pulses, p.nd, p.ratio);
+            let rows = model_forms::energy_audit(job, len, &grid)?;
+            println!(
+                "{} {} ND ratio {} form {}: {} periods window, run-in {:.1} s",
+                if p.sweep { "sweep" } else { "case" },
+                p.nd,
+                p.ratio,
+                form.name(),
+                len.record_periods,
+                start.elapsed().as_secs_f64() - rows.iter().map(|r| r.seconds).sum::<f64>()
+            );
+            println!(
+                "  {:>7} {:>5} {:>14} {:>12} {:>13} {:>14} {:>11} {:>10} {:>7} {:>6}",
+                "rtol",
+                "spp",
+                "W_in",
+                "W_visc",
+                "ΔE_stored",
+                "ΣE_contact",
+                "residual",
+                "rel",
+                "steps",
+                "s"
+            );
+            for r in &rows {
+                println!(
+                    "  {:>7.0e} {:>5} {:>14.9} {:>12.9} {:>13.6e} {:>14.9} {:>11.3e} {:>10.2e} {:>7} {:>6.1}",
+                    r.rtol,
+                    r.samples_per_period,
+                    r.input,
+                    r.viscous,
+                    r.stored_change,
+                    r.contact,
+                    r.residual,
+                    r.residual / r.input,
+                    r.steps,
+                    r.seconds
                 );
             }
         }
@@ -451,6 +583,9 @@ fn run() -> support::Result<()> {
             },
         )
     };
+    if let Some(picks) = &sel.audit {
+        return audit(picks, &sel, &case_len, &sweep_len);
+    }
     if let Some(picks) = &sel.diagnose {
         return diagnose(picks, &case_len, &sweep_len);
     }

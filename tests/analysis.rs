@@ -400,6 +400,8 @@ fn rejects_zero_samples() {
             ..
         })
     ));
+    // an odd number of intervals is fine: Gauss–Legendre on every piece
+    // (Simpson's pairs of intervals are gone, issue #15)
     let r = dissipation(
         &osc,
         &mut Rk4::new(0.1).unwrap(),
@@ -408,13 +410,7 @@ fn rejects_zero_samples() {
         1.0,
         7,
     );
-    assert!(matches!(
-        r,
-        Err(Error::InvalidParameter {
-            name: "samples",
-            ..
-        })
-    ));
+    assert!(r.is_ok(), "{r:?}");
 }
 
 #[test]

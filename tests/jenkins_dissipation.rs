@@ -244,9 +244,17 @@ fn stribeck_jenkins_ring_dissipation_equals_the_contact_work_and_closes_the_ener
         worst < 1e-5 * total,
         "∫λu̇ − ΔV against slider power + jumps: {worst:e}"
     );
+    // 2.7e-5 (5e-7 relative) before the quadrature split at the pulse edges
+    // and the steps (issue #15, tests/energy_audit.rs); 3.0e-9 after
     assert!(
-        (balance - total).abs() < 1e-6 * total,
+        (balance - total).abs() < 1e-9 * total,
         "energy balance residual {:e}",
+        balance - total
+    );
+    assert!(
+        (d.balance_residual() - (balance - total)).abs() < 1e-12 * total,
+        "Dissipation::balance_residual {:e} against {:e}",
+        d.balance_residual(),
         balance - total
     );
     Ok(())

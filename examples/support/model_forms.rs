@@ -904,6 +904,115 @@ pub fn diagnose_jenkins(job: Job, len: &Lengths, tol: Tolerances) -> Result<Jenk
     })
 }
 
+/// One window of [`energy_audit`]: the energy balance
+/// `W_in = W_visc + Σ E_j + ΔE_stored` of the window, each term measured.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AuditRow {
+    /// Relative tolerance of the window's integration (atol = rtol/100).
+    pub rtol: f64,
+    /// Quadrature panels per excitation period of `dissipation`.
+    pub samples_per_period: usize,
+    /// Work of the excitation `W_in` (quadrature).
+    pub input: f64,
+    /// Viscous loss `W_visc` (quadrature).
+    pub viscous: f64,
+    /// Change of the stored energy `ΔE_stored`, mechanical plus every
+    /// contact's (`FrictionSystem::contact_energy`), from the window's first
+    /// and last states (no quadrature).
+    pub stored_change: f64,
+    /// `Σ E_j` of `dissipation` (switch jumps included).
+    pub contact: f64,
+    /// `W_in − W_visc − ΔE_stored − Σ E_j`.
+    pub residual: f64,
+    /// Steps of the window's integration.
+    pub steps: usize,
+    /// Wall time of the window (s).
+    pub seconds: f64,
+}
+
+/// Energy audit of one job: the study's run-in ([`run`]: transient and
+/// steady-state test at the study's tolerances), then the measuring window
+/// integrated again from that one state at each `(rtol, samples_per_period)`
+/// of `grid`, with `dissipation` and a plain `solve` for the end states.
+/// A residual that falls with the panel width at fixed `rtol` is the
+/// quadrature's; one that falls with `rtol` at fixed panels, the integration's.
+pub fn energy_audit(job: Job, len: &Lengths, grid: &[(f64, usize)]) -> Result<Vec<AuditRow>> {
+    if job.forcing != Forcing::Pulses {
+        return Err("energy_audit: pulses only".into());
+    }
+    let wave = RampedHalfSine::running_wave(1.0, presets::PULSE_RAMP, job.omega(), BLADES, job.nd)?;
+    let (ko, kb) = (presets::kappa_open(), presets::kappa_bonded());
+    let dopri = |tol: Tolerances| -> Result<Dopri5> { Ok(Dopri5::new(tol)) };
+    match job.form {
+        Form::Preset => {
+            let d = CyclicChain::<BLADES, _, _>::uniform(lugre(kb - ko)?, wave, params(ko))?;
+            audit_windows(&d, dopri, job, len, grid)
+        }
+        Form::NoResidual => {
+            let d = CyclicChain::<BLADES, _, _>::uniform(lugre(kb)?, wave, params(0.0))?;
+            audit_windows(&d, dopri, job, len, grid)
+        }
+        Form::Jenkins => {
+            let slider = CoulombStribeck::new(presets::stribeck()?);
+            let d = MechanicalSystem::jenkins_ring(BLADES, slider, kb - ko, wave, params(ko))?;
+            audit_windows(&d, dopri, job, len, grid)
+        }
+        Form::Series => {
+            let d = presets::series_lugre_ring(wave, job.node_mass)?;
+            audit_windows(&d, |tol| Ok(Rodas5p::new(tol)), job, len, grid)
+        }
+    }
+}
+
+fn audit_windows<S: FrictionSystem, I: Integrator<S>>(
+    sys: &S,
+    make: impl Fn(Tolerances) -> Result<I>,
+    job: Job,
+    len: &Lengths,
+    grid: &[(f64, usize)],
+) -> Result<Vec<AuditRow>> {
+    let mut integ = make(Tolerances::new(1e-7, 1e-9)?)?;
+    let period = TAU / job.omega();
+    let ss = settle(sys, &mut integ, job, len)?;
+    let (t2, y2) = (ss.t, ss.y);
+    let window = len.record_periods as f64 * period;
+    let stored = |y: &[f64]| {
+        sys.mechanical_energy(y)
+            + (0..sys.contacts())
+                .map(|j| sys.contact_energy(j, y))
+                .sum::<f64>()
+    };
+    let mut rows = Vec::with_capacity(grid.len());
+    for &(rtol, spp) in grid {
+        let start = std::time::Instant::now();
+        let tol = Tolerances::new(rtol, 1e-2 * rtol)?;
+        let n = len.record_periods * spp;
+        let diss = dissipation(sys, &mut make(tol)?, &y2, t2, window, n + n % 2)?;
+        let traj = solve(
+            sys,
+            &mut make(tol)?,
+            &y2,
+            (t2, t2 + window),
+            &SolveOptions::new(Output::Steps),
+        )?;
+        let (e0, e1) = (traj.state(0), traj.last_state().ok_or("empty window")?);
+        let stored_change = stored(e1) - stored(e0);
+        let contact: f64 = diss.energy.iter().sum();
+        rows.push(AuditRow {
+            rtol,
+            samples_per_period: spp,
+            input: diss.input_work,
+            viscous: diss.viscous,
+            stored_change,
+            contact,
+            residual: diss.input_work - diss.viscous - stored_change - contact,
+            steps: traj.times().len() - 1,
+            seconds: start.elapsed().as_secs_f64(),
+        });
+    }
+    Ok(rows)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

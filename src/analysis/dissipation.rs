@@ -30,7 +30,19 @@
 //! force–displacement loop. [`dissipation`] evaluates the first form: the
 //! switches are located by the integrator's event logic, the jumps taken at
 //! those instants, and the rate integrated between them (no quadrature panel
-//! straddles a switch).
+//! straddles a switch, nor a kink of the excitation).
+//!
+//! **Energy audit.** The work of the excitation goes into viscous damping,
+//! the contacts and the stored energy (mechanical, [`FrictionSystem::mechanical_energy`],
+//! plus the contacts' `V_j`):
+//!
+//! ```text
+//! W_in = W_visc + Σ_j E_j + ΔE_stored
+//! ```
+//!
+//! [`Dissipation::balance_residual`] is the defect of this balance: it
+//! measures the error of the trajectory and of the quadrature together, and
+//! should fall with the integration tolerance.
 
 use crate::error::{finite, positive, Error, Result};
 use crate::integrate::{solve, EventSource, Integrator, Output, SolveOptions, DEFAULT_MAX_OUTPUT};
@@ -41,9 +53,11 @@ use crate::system::FrictionSystem;
 /// ```
 /// use stickslip::analysis::dissipation::Dissipation;
 /// let d = Dissipation { start: 0.0, duration: 2.0, energy: vec![1.0, 3.0], min_rate: vec![0.0, 0.1],
-///                       switch_energy: vec![0.0, 0.5], input_work: 4.5, viscous: 0.5 };
+///                       switch_energy: vec![0.0, 0.5], input_work: 4.5, viscous: 0.5,
+///                       stored_change: -0.25 };
 /// assert_eq!(d.mean_power(), [0.5, 1.5]);
 /// assert!(d.passive());
+/// assert_eq!(d.balance_residual(), 4.5 - 0.5 + 0.25 - 4.0);
 /// ```
 #[derive(Debug, Clone, PartialEq)]
 pub struct Dissipation {
@@ -66,6 +80,10 @@ pub struct Dissipation {
     pub input_work: f64,
     /// Energy dissipated by viscous damping over the window.
     pub viscous: f64,
+    /// Increase of the stored energy over the window: mechanical energy plus
+    /// every contact's stored energy ([`FrictionSystem::contact_energy`]),
+    /// last state minus first (no quadrature).
+    pub stored_change: f64,
 }
 
 impl Dissipation {
@@ -78,31 +96,59 @@ impl Dissipation {
     pub fn passive(&self) -> bool {
         self.min_rate.iter().all(|&r| r >= -1e-12)
     }
+    /// Defect of the energy balance over the window,
+    /// `W_in − W_visc − ΔE_stored − Σ_j E_j` (the module docs): zero for the
+    /// exact trajectory; its size relative to [`Self::input_work`] is the
+    /// accuracy of the run and its quadrature.
+    pub fn balance_residual(&self) -> f64 {
+        self.input_work - self.viscous - self.stored_change - self.energy.iter().sum::<f64>()
+    }
 }
 
 /// Integrates `sys` from `(t0, y0)` over `duration` and integrates the
 /// dissipation rate of every contact, the input power and the viscous power
-/// over `samples` (even, ≥ 2) equal intervals.
+/// over `samples` (≥ 1) equal intervals, by 3-point Gauss–Legendre
+/// quadrature (order 6) on the run's kept dense output.
 ///
-/// * A system without modes ([`OdeSystem::guards`](crate::system::OdeSystem::guards) `= 0`): composite Simpson
-///   quadrature on the `samples + 1` dense-output points.
-/// * A hybrid system: the run records its mode switches
-///   ([`SolveOptions::record_mode_switches`]) and keeps its dense output; the
-///   intervals are split at the switches and each piece integrated by
-///   3-point Gauss–Legendre quadrature (order 6, no node on a switch, so no
-///   sample sees the wrong side of a jump). At each switch the drop of every
+/// The intervals are split where the integrand is not smooth, so that every
+/// quadrature piece sees a smooth integrand and the quadrature error stays
+/// far below the integration's:
+///
+/// * at the integrator's step ends: each piece lies on one polynomial of the
+///   dense output and is no longer than the step the error control chose
+///   there (fast contact dynamics — stiff bristles, a sharp Stribeck drop —
+///   get short pieces without a finer grid);
+/// * at the kinks of the excitation ([`OdeSystem::next_kink`](crate::system::OdeSystem::next_kink),
+///   e.g. the edges of the half-sine pulses of eq. 13, where `Ḟ` jumps and
+///   so does the slope of the input power `F·v`; the integrators step onto
+///   them, so a piece lies inside the steps of one smooth stretch). A panel
+///   straddling such a kink has an error `O(h²)` in the panel width `h`,
+///   whatever the rule: on the 30-blade disk under pulses (60 kinks per
+///   period) it was the `10⁻⁵` relative residual of the energy balance that
+///   did not shrink with the integration tolerance (docs/reproduction.md,
+///   the energy audit);
+/// * for a hybrid system (one with mode switches,
+///   [`OdeSystem::guards`](crate::system::OdeSystem::guards) `> 0`): at the
+///   recorded mode switches ([`SolveOptions::record_mode_switches`]); no node
+///   sees the wrong side of a jump. At each switch the drop of every
 ///   contact's stored energy, `V_j(y₋) − V_j(y₊)` with `y₊` the switched
 ///   state, is added to its energy ([`Dissipation::switch_energy`]): for a
-///   Jenkins breakaway `(λ₋² − λ₊²)/(2 k_t)` (the module docs). The
-///   minimum rate leaves out pieces shorter than 10⁻⁶ of an interval (a
-///   cascade of two switches a step apart, where the second contact's guard
-///   was pushed below zero by the first's switch; their energy counts).
+///   Jenkins breakaway `(λ₋² − λ₊²)/(2 k_t)` (the module docs).
 ///
-/// The grid and its states, `(samples + 1)·(dim + 1)` values, must stay
-/// within [`DEFAULT_MAX_OUTPUT`] (for a hybrid system the kept dense output,
-/// 5 states per step, and the switch records as well, else
-/// [`Error::TooLarge`]); a longer window is split into several calls
-/// (energies add up).
+/// The minimum rate is taken over the quadrature nodes; it leaves out pieces
+/// shorter than 10⁻⁶ of an interval (a cascade of two switches a step apart,
+/// where the second contact's guard was pushed below zero by the first's
+/// switch; their energy counts). The change of the stored energy,
+/// [`Dissipation::stored_change`], is taken from the window's first state
+/// (after [`OdeSystem::consistent_modes`](crate::system::OdeSystem::consistent_modes),
+/// as [`solve`] starts) and its last, so that
+/// [`Dissipation::balance_residual`] measures the error of the run and its
+/// quadrature.
+///
+/// The grid, `(samples + 1)·(dim + 1)` values, must stay within
+/// [`DEFAULT_MAX_OUTPUT`], and so must the kept dense output (5 states per
+/// step) and the switch records, else [`Error::TooLarge`]; a longer window
+/// is split into several calls (energies add up).
 ///
 /// ```
 /// use std::f64::consts::PI;
@@ -112,6 +158,8 @@ impl Dissipation {
 /// let osc = Oscillator::new(1.0, 0.02, 0.3, law, Harmonic::uniform(1.0, 1.0)?)?;
 /// let d = dissipation(&osc, &mut Dopri5::new(Tolerances::new(1e-9, 1e-12)?), &osc.rest_state(), 0.0, 2.0 * PI, 2000)?;
 /// assert!(d.energy[0] > 0.0 && d.passive());
+/// // W_in = W_visc + Σ E_j + ΔE_stored, to the integration's accuracy
+/// assert!(d.balance_residual().abs() < 1e-7 * d.input_work);
 /// # Ok::<(), stickslip::Error>(())
 /// ```
 pub fn dissipation<S, I>(
@@ -128,11 +176,11 @@ where
 {
     finite("t0", t0)?;
     positive("duration", duration)?;
-    if samples < 2 || samples % 2 == 1 {
+    if samples < 1 {
         return Err(Error::InvalidParameter {
             name: "samples",
             value: samples as f64,
-            reason: "Simpson's rule needs an even number of intervals, at least 2",
+            reason: "the quadrature needs at least one interval",
         });
     }
     // the grid and the sampled trajectory: (samples + 1)·(dim + 1) values
@@ -157,87 +205,11 @@ where
             }
         })
         .collect();
+    let mut opts = SolveOptions::new(Output::Final).keep_dense();
     if sys.guards() > 0 {
-        return hybrid_dissipation(sys, integrator, y0, &grid, duration);
+        opts = opts.record_mode_switches();
     }
-    let traj = solve(
-        sys,
-        integrator,
-        y0,
-        (t0, t0 + duration),
-        &SolveOptions::new(Output::Grid(grid)),
-    )?;
-    let nc = sys.contacts();
-    let mut energy = vec![0.0; nc];
-    let mut min_rate = vec![f64::INFINITY; nc];
-    let (mut input_work, mut viscous) = (0.0, 0.0);
-    for (k, (t, y)) in traj.iter().enumerate() {
-        // Simpson weights 1, 4, 2, 4, …, 4, 1 (times h/3)
-        let w = if k == 0 || k == samples {
-            1.0
-        } else if k % 2 == 1 {
-            4.0
-        } else {
-            2.0
-        } * h
-            / 3.0;
-        for j in 0..nc {
-            let p = sys.contact_dissipation(j, t, y);
-            energy[j] += w * p;
-            min_rate[j] = min_rate[j].min(p);
-        }
-        input_work += w * sys.input_power(t, y);
-        viscous += w * sys.viscous_power(y);
-    }
-    Ok(Dissipation {
-        start: t0,
-        duration,
-        energy,
-        min_rate,
-        switch_energy: vec![0.0; nc],
-        input_work,
-        viscous,
-    })
-}
-
-/// Pieces between switches shorter than this fraction of a sample interval do
-/// not enter [`Dissipation::min_rate`] (a sample would land in them with that
-/// probability); their energy counts.
-const MIN_RATE_PIECE: f64 = 1e-6;
-
-/// Nodes (on `[−1, 1]`) and weights of 3-point Gauss–Legendre quadrature.
-const GAUSS3: [(f64, f64); 3] = [
-    (-0.774_596_669_241_483_4, 5.0 / 9.0),
-    (0.0, 8.0 / 9.0),
-    (0.774_596_669_241_483_4, 5.0 / 9.0),
-];
-
-/// [`dissipation`] of a hybrid system on `grid` (sorted, the window's ends
-/// first and last): the intervals split at the recorded mode switches, each
-/// piece by [`GAUSS3`] on the kept dense output (steps end at the switches,
-/// so every node lies inside one smooth step), the stored-energy drop of each
-/// switch added to the contacts' energies.
-fn hybrid_dissipation<S, I>(
-    sys: &S,
-    integrator: &mut I,
-    y0: &[f64],
-    grid: &[f64],
-    duration: f64,
-) -> Result<Dissipation>
-where
-    S: FrictionSystem,
-    I: Integrator<S> + ?Sized,
-{
-    let (t0, end) = (grid[0], grid[grid.len() - 1]);
-    let traj = solve(
-        sys,
-        integrator,
-        y0,
-        (t0, end),
-        &SolveOptions::new(Output::Final)
-            .record_mode_switches()
-            .keep_dense(),
-    )?;
+    let traj = solve(sys, integrator, y0, (t0, end), &opts)?;
     let nc = sys.contacts();
     let mut energy = vec![0.0; nc];
     let mut switch_energy = vec![0.0; nc];
@@ -247,7 +219,8 @@ where
     let mut after = vec![0.0; sys.dim()];
     // pieces this short (two switches of a cascade, the second located at the
     // step after the first: another contact's switch made the guard jump
-    // below zero) count in the energies but not in the minimum rate
+    // below zero; a kink just after a grid point) count in the energies but
+    // not in the minimum rate
     let h_min = MIN_RATE_PIECE * (grid[1] - grid[0]);
     let mut piece = |a: f64, b: f64, y: &mut [f64]| -> Result<()> {
         if b <= a {
@@ -282,26 +255,77 @@ where
             EventSource::User(_) => None,
         })
         .peekable();
-    for ab in grid.windows(2) {
-        let (mut a, b) = (ab[0], ab[1]);
-        while let Some(&(e, k)) = switches.peek() {
-            if e.t > b {
+    // the next kink of the excitation after `a` (strictly increasing, else
+    // no more splitting: a `next_kink` that does not advance cannot loop)
+    let mut kink = sys.next_kink(t0);
+    let mut kink_after = |a: f64| -> Option<f64> {
+        while let Some(k) = kink {
+            if k > a {
                 break;
             }
-            piece(a, e.t, &mut y)?;
-            after.copy_from_slice(&e.y);
-            sys.switch_mode(k, e.t, &mut after);
-            for (j, s) in switch_energy.iter_mut().enumerate() {
-                *s += sys.contact_energy(j, &e.y) - sys.contact_energy(j, &after);
-            }
-            a = e.t;
-            switches.next();
+            kink = sys.next_kink(k).filter(|&n| n > k);
         }
-        piece(a, b, &mut y)?;
+        kink
+    };
+    // the integrator's step ends: each piece lies inside one step, on one
+    // polynomial of the dense output, and is no longer than the step the
+    // error control chose for the solution there
+    let steps = traj.dense_step_ends();
+    let mut step = 0usize;
+    for ab in grid.windows(2) {
+        let (mut a, b) = (ab[0], ab[1]);
+        loop {
+            let switch = switches.peek().copied().filter(|&(e, _)| e.t <= b);
+            while step < steps.len() && steps[step] <= a {
+                step += 1;
+            }
+            let cut = kink_after(a)
+                .into_iter()
+                .chain(steps.get(step).copied())
+                .filter(|&c| c < b)
+                .reduce(f64::min);
+            match (switch, cut) {
+                (Some((e, k)), next) if next.is_none_or(|c| e.t <= c) => {
+                    piece(a, e.t, &mut y)?;
+                    after.copy_from_slice(&e.y);
+                    sys.switch_mode(k, e.t, &mut after);
+                    for (j, s) in switch_energy.iter_mut().enumerate() {
+                        *s += sys.contact_energy(j, &e.y) - sys.contact_energy(j, &after);
+                    }
+                    a = a.max(e.t);
+                    switches.next();
+                }
+                (_, Some(c)) => {
+                    piece(a, c, &mut y)?;
+                    a = c;
+                }
+                // no switch and no kink before b (a switch with no kink
+                // after it is taken by the first arm)
+                _ => {
+                    piece(a, b, &mut y)?;
+                    break;
+                }
+            }
+        }
     }
     for (e, s) in energy.iter_mut().zip(&switch_energy) {
         *e += s;
     }
+    // the stored energy at the window's ends: the start as `solve` began it
+    // (modes made consistent), the end as it finished
+    let stored = |y: &[f64]| {
+        sys.mechanical_energy(y) + (0..nc).map(|j| sys.contact_energy(j, y)).sum::<f64>()
+    };
+    let mut first = y0.to_vec();
+    sys.consistent_modes(t0, &mut first);
+    let last = match traj.last_state() {
+        Some(l) => l.to_vec(),
+        None => {
+            traj.interpolate(end, &mut y)?;
+            y.clone()
+        }
+    };
+    let stored_change = stored(&last) - stored(&first);
     Ok(Dissipation {
         start: t0,
         duration,
@@ -310,5 +334,18 @@ where
         switch_energy,
         input_work,
         viscous,
+        stored_change,
     })
 }
+
+/// Pieces between switches shorter than this fraction of a sample interval do
+/// not enter [`Dissipation::min_rate`] (a sample would land in them with that
+/// probability); their energy counts.
+const MIN_RATE_PIECE: f64 = 1e-6;
+
+/// Nodes (on `[−1, 1]`) and weights of 3-point Gauss–Legendre quadrature.
+const GAUSS3: [(f64, f64); 3] = [
+    (-0.774_596_669_241_483_4, 5.0 / 9.0),
+    (0.0, 8.0 / 9.0),
+    (0.774_596_669_241_483_4, 5.0 / 9.0),
+];

@@ -394,6 +394,11 @@ impl Trajectory {
             + self.events.len() * self.dim
             + self.dense.as_ref().map_or(0, |d| d.nodes.len())
     }
+    /// The ends of the steps of the kept dense output, in time order (empty
+    /// if the run did not keep it): where the interpolant changes polynomial.
+    pub(crate) fn dense_step_ends(&self) -> &[f64] {
+        self.dense.as_ref().map_or(&[], |d| &d.ends)
+    }
     /// The solution at `t` from the kept dense output into `out`
     /// (see [`SolveOptions::keep_dense`]).
     ///
