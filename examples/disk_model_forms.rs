@@ -390,6 +390,7 @@ fn audit(
                 "steps",
                 "s"
             );
+            let mut simpson = Vec::new();
             for r in &rows {
                 println!(
                     "  {:>7.0e} {:>5} {:>14.9} {:>12.9} {:>13.6e} {:>14.9} {:>11.3e} {:>10.2e} {:>7} {:>6.1}",
@@ -404,6 +405,23 @@ fn audit(
                     r.steps,
                     r.seconds
                 );
+                if let Some((e, res)) = r.simpson {
+                    simpson.push((r.rtol, r.samples_per_period, e, res, r.contact, r.input));
+                }
+            }
+            if !simpson.is_empty() {
+                println!("  Simpson on the samples (the quadrature before the #15 audit):");
+                println!(
+                    "  {:>7} {:>5} {:>14} {:>11} {:>10} {:>16}",
+                    "rtol", "spp", "ΣE_contact", "residual", "rel", "ΣE/ΣE_now − 1"
+                );
+                for (rtol, spp, e, res, now, input) in simpson {
+                    println!(
+                        "  {rtol:>7.0e} {spp:>5} {e:>14.9} {res:>11.3e} {:>10.2e} {:>16.2e}",
+                        res / input,
+                        e / now - 1.0
+                    );
+                }
             }
         }
     }

@@ -926,6 +926,10 @@ pub struct AuditRow {
     pub residual: f64,
     /// Steps of the window's integration.
     pub steps: usize,
+    /// Systems without modes: `(Σ E_j, residual)` by composite Simpson on
+    /// the grid samples, the quadrature of `dissipation` before issue #15's
+    /// audit (panels across the pulse edges); `None` for a hybrid system.
+    pub simpson: Option<(f64, f64)>,
     /// Wall time of the window (s).
     pub seconds: f64,
 }
@@ -998,6 +1002,45 @@ fn audit_windows<S: FrictionSystem, I: Integrator<S>>(
         let (e0, e1) = (traj.state(0), traj.last_state().ok_or("empty window")?);
         let stored_change = stored(e1) - stored(e0);
         let contact: f64 = diss.energy.iter().sum();
+        let simpson = if sys.guards() == 0 {
+            let samples = n + n % 2;
+            let h = window / samples as f64;
+            let grid: Vec<f64> = (0..=samples)
+                .map(|k| {
+                    if k == samples {
+                        t2 + window
+                    } else {
+                        t2 + k as f64 * h
+                    }
+                })
+                .collect();
+            let tr = solve(
+                sys,
+                &mut make(tol)?,
+                &y2,
+                (t2, t2 + window),
+                &SolveOptions::new(Output::Grid(grid)),
+            )?;
+            let (mut e, mut w) = (0.0, 0.0);
+            for (k, (t, y)) in tr.iter().enumerate() {
+                let wk = if k == 0 || k == samples {
+                    1.0
+                } else if k % 2 == 1 {
+                    4.0
+                } else {
+                    2.0
+                } * h
+                    / 3.0;
+                e += wk
+                    * (0..sys.contacts())
+                        .map(|j| sys.contact_dissipation(j, t, y))
+                        .sum::<f64>();
+                w += wk * (sys.input_power(t, y) - sys.viscous_power(y));
+            }
+            Some((e, w - stored_change - e))
+        } else {
+            None
+        };
         rows.push(AuditRow {
             rtol,
             samples_per_period: spp,
@@ -1007,6 +1050,7 @@ fn audit_windows<S: FrictionSystem, I: Integrator<S>>(
             contact,
             residual: diss.input_work - diss.viscous - stored_change - contact,
             steps: traj.times().len() - 1,
+            simpson,
             seconds: start.elapsed().as_secs_f64(),
         });
     }
