@@ -16,6 +16,9 @@
 //! * `disk_model_forms_sweep.csv` — the same columns, one row per sweep point;
 //! * `disk_model_forms.png` — mean contact power vs ω/Ω_nd,open, per model,
 //!   1 ND (with the sine forcing) and 2 ND, whole range and subharmonic range;
+//!   form (iv) too, from `disk_model_forms_series_sweep.csv` of the
+//!   `disk_model_forms_series` example where that file is in the output
+//!   directory (`--figures` redraws it from the CSV files, no runs);
 //! * `disk_space_time_dft.png` — amplitudes of the contact motion's space–time
 //!   DFT at `(pω, p·ND)`, p = 1…4, along the 1-ND sweep (columns `dft_p1…4`
 //!   of the CSV files).
@@ -26,6 +29,7 @@
 //! cargo run --release --example disk_model_forms -- --out docs/figures --only sweep1:0.49,sweep1:0.7 --form jenkins
 //! cargo run --release --example disk_model_forms -- --diagnose sweep1:0.49,sweep1:0.7
 //! cargo run --release --example disk_model_forms -- --audit sweep1:0.49,sweep1:0.7
+//! cargo run --release --example disk_model_forms -- --out docs/figures --figures
 //! ```
 //!
 //! `--only LIST` reruns only the runs picked (`sweepND:RATIO`, `caseND:RATIO`;
@@ -163,6 +167,8 @@ impl Pick {
 #[derive(Debug, Default)]
 struct Selection {
     only: Option<Vec<Pick>>,
+    /// `--figures`: redraw `disk_model_forms.png` from the CSV files, no runs.
+    figures: bool,
     diagnose: Option<Vec<Pick>>,
     audit: Option<Vec<Pick>>,
     audit_rtol: Option<Vec<f64>>,
@@ -171,6 +177,8 @@ struct Selection {
 }
 
 const USAGE: &str = "selection:\n  \
+    --figures        no runs: redraw disk_model_forms.png from disk_model_forms_sweep.csv and\n                   \
+                     (form iv, if present) disk_model_forms_series_sweep.csv in the output dir\n  \
     --only LIST      only these runs, e.g. sweep1:0.49,sweep1:0.7,case2:0.56 (pulses, the\n                   \
                      study's Ω_ref and transient); their rows in the existing CSV files\n                   \
                      are replaced, the other rows kept; figures not redrawn\n  \
@@ -242,6 +250,7 @@ fn split_args(args: Vec<String>) -> support::Result<(Selection, Vec<String>)> {
                         .collect::<Result<_, _>>()?,
                 );
             }
+            "--figures" => sel.figures = true,
             "--form" => {
                 sel.form = Some(match value()?.as_str() {
                     "preset" => Form::Preset,
@@ -272,13 +281,14 @@ fn split_args(args: Vec<String>) -> support::Result<(Selection, Vec<String>)> {
         sel.only.is_some(),
         sel.diagnose.is_some(),
         sel.audit.is_some(),
+        sel.figures,
     ]
     .iter()
     .filter(|&&b| b)
     .count()
         > 1
     {
-        return Err("--only, --diagnose and --audit exclude each other".into());
+        return Err("--only, --diagnose, --audit and --figures exclude each other".into());
     }
     Ok((sel, rest))
 }
@@ -607,6 +617,18 @@ fn run() -> support::Result<()> {
     if let Some(picks) = &sel.diagnose {
         return diagnose(picks, &case_len, &sweep_len);
     }
+    if sel.figures {
+        let mut points = read_points(&cli.path("disk_model_forms_sweep.csv"))?;
+        if points.is_empty() {
+            return Err(format!(
+                "--figures: no rows in {}",
+                cli.path("disk_model_forms_sweep.csv").display()
+            )
+            .into());
+        }
+        points.extend(read_points(&cli.path(SERIES_SWEEP_CSV))?);
+        return figure(&cli, &points);
+    }
     if let Some(picks) = &sel.only {
         return run_only(&cli, picks, sel.form, &case_len, &sweep_len);
     }
@@ -659,7 +681,10 @@ fn run() -> support::Result<()> {
             .unwrap_or(std::cmp::Ordering::Equal)
     });
     save(&cli, "disk_model_forms_sweep.csv", &sweep)?;
-    figure(&cli, &sweep)?;
+    let mut points: Vec<SweepPoint> = sweep.iter().map(SweepPoint::of).collect();
+    // form (iv) from its own example's CSV, where it has been run
+    points.extend(read_points(&cli.path(SERIES_SWEEP_CSV))?);
+    figure(&cli, &points)?;
     dft_figure(&cli, &sweep)?;
     for form in Form::ALL {
         for (forcing, nd) in [
@@ -735,7 +760,106 @@ fn print_cases(cases: &[Measured]) {
     }
 }
 
-fn figure(cli: &Cli, sweep: &[Measured]) -> support::Result<()> {
+/// The sweep CSV of form (iv), written by `disk_model_forms_series --sweep`.
+const SERIES_SWEEP_CSV: &str = "disk_model_forms_series_sweep.csv";
+
+/// One point of the power–frequency figure: from a run, or from a CSV row.
+#[derive(Debug, Clone, Copy)]
+struct SweepPoint {
+    form: Form,
+    forcing: Forcing,
+    nd: usize,
+    ratio: f64,
+    mean: f64,
+    min: f64,
+    max: f64,
+}
+
+impl SweepPoint {
+    fn of(m: &Measured) -> Self {
+        Self {
+            form: m.job.form,
+            forcing: m.job.forcing,
+            nd: m.job.nd,
+            ratio: m.job.ratio,
+            mean: m.power_mean(),
+            min: m.power_min(),
+            max: m.power_max(),
+        }
+    }
+    /// From a row whose first columns are those of `model_forms::HEADER`.
+    fn from_row(r: &[f64]) -> support::Result<Self> {
+        let col = |name: &str| {
+            let i = model_forms::HEADER
+                .iter()
+                .position(|h| *h == name)
+                .unwrap_or(usize::MAX);
+            r.get(i)
+                .copied()
+                .ok_or_else(|| format!("row of {} columns has no `{name}`", r.len()))
+        };
+        let form = Form::ALL
+            .into_iter()
+            .chain([Form::Series])
+            .find(|f| f.code() == col("form").unwrap_or(f64::NAN))
+            .ok_or("unknown form code")?;
+        let forcing = [Forcing::Pulses, Forcing::Sine]
+            .into_iter()
+            .find(|f| f.code() == col("forcing").unwrap_or(f64::NAN))
+            .ok_or("unknown forcing code")?;
+        let nd = col("nd")?;
+        let nd = if nd == 1.0 {
+            1
+        } else if nd == 2.0 {
+            2
+        } else {
+            return Err(format!("nd {nd}: 1 or 2").into());
+        };
+        Ok(Self {
+            form,
+            forcing,
+            nd,
+            ratio: col("ratio")?,
+            mean: col("power_mean")?,
+            min: col("power_min")?,
+            max: col("power_max")?,
+        })
+    }
+}
+
+/// Points of a sweep CSV whose header begins with `model_forms::HEADER`
+/// (the study's own, or form (iv)'s with its extra columns); none if there
+/// is no file.
+fn read_points(path: &std::path::Path) -> support::Result<Vec<SweepPoint>> {
+    if !path.exists() {
+        return Ok(Vec::new());
+    }
+    let mut r = csv::Reader::from_path(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let found = r
+        .headers()
+        .map_err(|e| format!("{}: {e}", path.display()))?
+        .clone();
+    if found.len() < model_forms::HEADER.len()
+        || found.iter().zip(model_forms::HEADER).any(|(a, b)| a != b)
+    {
+        return Err(format!("{}: not a model-form sweep CSV", path.display()).into());
+    }
+    let mut points = Vec::new();
+    for (i, rec) in r.records().enumerate() {
+        let rec = rec.map_err(|e| format!("{}: {e}", path.display()))?;
+        let row = rec
+            .iter()
+            .map(str::parse::<f64>)
+            .collect::<Result<Vec<f64>, _>>()
+            .map_err(|e| format!("{}: row {i}: {e}", path.display()))?;
+        points.push(
+            SweepPoint::from_row(&row).map_err(|e| format!("{}: row {i}: {e}", path.display()))?,
+        );
+    }
+    Ok(points)
+}
+
+fn figure(cli: &Cli, sweep: &[SweepPoint]) -> support::Result<()> {
     let zoom_hi = 0.85;
     let mut fig = Figure::new(2, 2).size(1900, 1500).title(
         "Disk model forms: mean normalised dissipated power per contact vs excitation frequency \
@@ -743,16 +867,16 @@ fn figure(cli: &Cli, sweep: &[Measured]) -> support::Result<()> {
     );
     for nd in [1, 2] {
         for zoom in [false, true] {
-            let keep = |m: &&Measured| m.job.nd == nd && (!zoom || m.job.ratio <= zoom_hi + 1e-9);
+            let keep = |m: &&SweepPoint| m.nd == nd && (!zoom || m.ratio <= zoom_hi + 1e-9);
             // the Jenkins contacts' spread is drawn too
             let top = sweep
                 .iter()
                 .filter(keep)
                 .map(|m| {
-                    if m.job.form == Form::Jenkins {
-                        m.power_max()
+                    if m.form == Form::Jenkins {
+                        m.max
                     } else {
-                        m.power_mean()
+                        m.mean
                     }
                 })
                 .fold(0.0f64, f64::max);
@@ -775,17 +899,18 @@ fn figure(cli: &Cli, sweep: &[Measured]) -> support::Result<()> {
                     .color(support::RGBColor(150, 150, 150))
                     .label("cases (a)–(d)"),
             );
-            for (k, form) in Form::ALL.into_iter().enumerate() {
+            for (k, form) in Form::ALL.into_iter().chain([Form::Series]).enumerate() {
                 for forcing in [Forcing::Pulses, Forcing::Sine] {
-                    let pts: Vec<(f64, f64)> = sweep
+                    let mut pts: Vec<(f64, f64)> = sweep
                         .iter()
                         .filter(keep)
-                        .filter(|m| m.job.form == form && m.job.forcing == forcing)
-                        .map(|m| (m.job.ratio, m.power_mean()))
+                        .filter(|m| m.form == form && m.forcing == forcing)
+                        .map(|m| (m.ratio, m.mean))
                         .collect();
                     if pts.is_empty() {
                         continue;
                     }
+                    pts.sort_by(|a, b| a.0.total_cmp(&b.0));
                     let label = match forcing {
                         Forcing::Pulses => format!("{}, pulses (eq. 13)", form.name()),
                         Forcing::Sine => format!("{}, pure sine ½ sin", form.name()),
@@ -799,20 +924,22 @@ fn figure(cli: &Cli, sweep: &[Measured]) -> support::Result<()> {
                     } else {
                         line
                     });
-                    panel.push(Series::scatter(pts, 3).color_index(k));
+                    // form (iv) is sampled coarsely: larger markers
+                    let marker = if form == Form::Series { 5 } else { 3 };
+                    panel.push(Series::scatter(pts, marker).color_index(k));
                     if form == Form::Jenkins && forcing == Forcing::Pulses {
                         // the symmetry-broken Jenkins disk: least and most active contact
                         for (what, f) in [
-                            ("least", Measured::power_min as fn(&Measured) -> f64),
-                            ("most", Measured::power_max),
+                            ("least", (|m: &SweepPoint| m.min) as fn(&SweepPoint) -> f64),
+                            ("most", |m: &SweepPoint| m.max),
                         ] {
                             panel.push(
                                 Series::line(
                                     sweep
                                         .iter()
                                         .filter(keep)
-                                        .filter(|m| m.job.form == form && m.job.forcing == forcing)
-                                        .map(|m| (m.job.ratio, f(m))),
+                                        .filter(|m| m.form == form && m.forcing == forcing)
+                                        .map(|m| (m.ratio, f(m))),
                                 )
                                 .color_index(k)
                                 .stroke(1)
