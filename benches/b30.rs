@@ -5,11 +5,14 @@
 //! one implicit step (block and dense linear algebra; Rodas5P and the
 //! Rosenbrock-W method Ros34pw2 with a fresh and a reused factorisation),
 //! B30 over t ∈ [0, 20] (Rodas4, Rodas5P, Ros34pw2),
-//! and the N-scaling series.
+//! the N-scaling series, and the multirate RODAS4 (one global step with its
+//! windows from a state in stick-slip motion; B30 over [0, 20]; the N-scaling
+//! series on [0, 2] against Rodas4 in the same group).
 //!
 //! ```text
 //! cargo bench --bench b30                 # everything
 //! cargo bench --bench b30 -- kernel       # RHS, Jacobian, LU only
+//! cargo bench --bench b30 -- multirate    # the multirate step
 //! ```
 
 use std::hint::black_box;
@@ -17,7 +20,9 @@ use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughput};
 use nalgebra::DMatrix;
-use stickslip::integrate::{BlockTridiagonalLu, LinearSolver, Rodas5p, Ros34pw2};
+use stickslip::integrate::{
+    BlockTridiagonalLu, LinearSolver, MultirateOptions, MultirateRodas4, Rodas5p, Ros34pw2,
+};
 use stickslip::prelude::*;
 use stickslip::system::{BlockTridiagonal, Chain, ChainJacobian, ChainParams, CyclicChain};
 
@@ -270,5 +275,63 @@ fn scaling(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, kernel, one_step, b30_span, scaling);
+fn multirate(c: &mut Criterion) {
+    let opts = || MultirateOptions::new(tol());
+    let mut g = c.benchmark_group("multirate");
+    g.sample_size(10).measurement_time(Duration::from_secs(10));
+    // one accepted global step (its windows included) from B30's state at
+    // t = 12, in stick-slip motion; the integrator is restarted there
+    // (init sizes the buffers, outside the timing)
+    let sys = chain(30);
+    let y12 = {
+        let mut mr = MultirateRodas4::new(opts()).expect("options");
+        mr.solve(&sys, &sys.rest_state(), 0.0, 12.0)
+            .expect("B30")
+            .to_vec()
+    };
+    let mut mr = MultirateRodas4::new(opts()).expect("options");
+    g.bench_function("step_n30", |b| {
+        b.iter_batched(
+            || (),
+            |()| {
+                mr.init(&sys, 12.0, &y12, 1e3).expect("init");
+                // the first step from h0 = 1e-5, then ten at the controller's size
+                for _ in 0..11 {
+                    mr.step(&sys).expect("step");
+                }
+                black_box(mr.state()[0])
+            },
+            BatchSize::SmallInput,
+        )
+    });
+    let y0 = sys.rest_state();
+    g.bench_function("b30_0_20", |b| {
+        b.iter(|| {
+            let mut mr = MultirateRodas4::new(opts()).expect("options");
+            black_box(mr.solve(&sys, &y0, 0.0, 20.0).expect("B30")[0])
+        })
+    });
+    g.finish();
+    // N-scaling on [0, 2], time per blade, Rodas4 alongside in the same group
+    let so = SolveOptions::new(Output::Final);
+    let mut g = c.benchmark_group("multirate_n_scaling_0_2");
+    g.sample_size(10).measurement_time(Duration::from_secs(20));
+    for n in [30usize, 300, 3000] {
+        let sys = chain(n);
+        let y0 = sys.rest_state();
+        g.throughput(Throughput::Elements(n as u64));
+        g.bench_function(format!("multirate_n{n}"), |b| {
+            b.iter(|| {
+                let mut mr = MultirateRodas4::new(opts()).expect("options");
+                black_box(mr.solve(&sys, &y0, 0.0, 2.0).expect("chain")[0])
+            })
+        });
+        g.bench_function(format!("rodas4_n{n}"), |b| {
+            b.iter(|| solve(&sys, &mut Rodas4::new(tol()), &y0, (0.0, 2.0), &so).expect("chain"))
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, kernel, one_step, b30_span, scaling, multirate);
 criterion_main!(benches);

@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""Multirate RODAS4 prototype against the global-step RODAS4 (issue 16,
+"""Multirate RODAS4 (stickslip::integrate::MultirateRodas4, bench prototype until
+it moved into the library) against the global-step RODAS4 (issue 16,
 docs/performance.md "N-scaling: the multirate step, built and measured"):
 B30 at N = 30, 300, 3000 over t in [0, T], in one run, CPU time of each child
 (os.wait4 rusage), the error of y(T) against a tight reference of the
@@ -9,7 +10,7 @@ REFDIR), and the ratio series (s per unit time per blade relative to N = 30).
     python3 benches/multirate_scaling.py [T] [ROUNDS]
 
 Configurations: library `rodas4` at rtol 1e-6; `multirate-global` (the
-prototype's own code without refinement, steps clamped to every pulse edge
+multirate code without refinement, steps clamped to every pulse edge
 like the library) at 1e-6; `multirate` at the rtols of MR_RTOLS (default
 "1e-6"). ROUNDS runs per entry at N = 30 (median), one at the larger N;
 configurations interleaved per N. Binary: target/release/examples/b30 (B30

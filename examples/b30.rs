@@ -44,16 +44,16 @@
 //! chain, and the mean step size with and without one (docs/performance.md,
 //! N-scaling: why one global step follows the reversals).
 
-#[path = "support/multirate.rs"]
-mod multirate;
-
 use std::process::ExitCode;
 use std::time::Instant;
 
-use stickslip::integrate::{JacobianReuse, LinearSolver, Rodas5p, Ros34pw2, Stats, StepController};
+use stickslip::integrate::{
+    JacobianReuse, LinearSolver, MultirateOptions, MultirateRodas4, Rodas5p, Ros34pw2, Stats,
+    StepController,
+};
 use stickslip::prelude::*;
 use stickslip::system::{
-    BlockTridiagonal, Chain, ChainJacobian, ChainParams, CyclicChain, JacobianStructure,
+    BlockTridiagonal, Chain, ChainJacobian, ChainParams, CyclicChain, JacobianStructure, OdeWindow,
 };
 
 /// Command line of the example.
@@ -104,7 +104,7 @@ usage: b30 [--integrator rodas4|rodas4-dense|rodas5p|ros34pw2|dopri5] [--rtol R]
            [--reversals]                 (velocity reversals per step; rodas4|rodas5p)
            [--controller standard|predictive|pi]   (step-size controller; rodas4|rodas5p)
            [--integrator multirate|multirate-global] [--mr-threshold θ] [--mr-buffer B]
-           [--mr-max-refined F]          (the multirate prototype, examples/support/multirate.rs)
+           [--mr-max-refined F]          (stickslip::integrate::MultirateRodas4)
        b30 --sweep K [--t-end T]      (feature `parallel`: K runs, 1 thread vs all)
 
 defaults: rodas4, rtol 1e-6, atol 1e-9, N 30, T 200, omega 1, K 1";
@@ -307,10 +307,7 @@ fn main() -> ExitCode {
             return compare_mechanical(&chain, &a);
         }
         if a.integrator.starts_with("multirate") {
-            let sys = multirate::WindowedChain {
-                chain: Chain::cyclic(a.n, law, wave, params)?,
-            };
-            return run_multirate(&sys, &a);
+            return run_multirate(&Chain::cyclic(a.n, law, wave, params)?, &a);
         }
         if a.reversals {
             return reversals(&Chain::cyclic(a.n, law, wave, params)?, &a);
@@ -347,27 +344,23 @@ fn main() -> ExitCode {
 /// `--integrator multirate` (`multirate-global`: the same code without
 /// refinement): median wall time over `--repeat` runs and the counters of the
 /// global step and of the local substeps.
-fn run_multirate<L: FrictionLaw>(
-    sys: &multirate::WindowedChain<L>,
-    a: &Args,
-) -> stickslip::Result<String> {
-    use multirate::Windowed;
-    let mut set = multirate::MultirateSettings::new(Tolerances::new(a.rtol, a.atol)?);
-    set.refine = a.integrator == "multirate";
-    set.threshold = a.mr_threshold;
-    set.buffer = a.mr_buffer;
-    set.max_refined = a.mr_max_refined;
-    let mut it = multirate::MultirateRodas4::new(set);
+fn run_multirate<S: OdeWindow>(sys: &S, a: &Args) -> stickslip::Result<String> {
+    let mut opts = MultirateOptions::new(Tolerances::new(a.rtol, a.atol)?);
+    opts.refine = a.integrator == "multirate";
+    opts.threshold = a.mr_threshold;
+    opts.buffer = a.mr_buffer;
+    opts.max_refined = a.mr_max_refined;
+    let mut it = MultirateRodas4::new(opts)?;
     let y0 = sys.rest_state();
     let mut walls = Vec::with_capacity(a.repeat);
     let mut y = Vec::new();
     for _ in 0..a.repeat {
         let start = Instant::now();
-        y = it.solve(sys, &y0, 0.0, a.t_end)?;
+        y = it.solve(sys, &y0, 0.0, a.t_end)?.to_vec();
         walls.push(start.elapsed().as_secs_f64());
     }
     walls.sort_by(f64::total_cmp);
-    let st = it.stats;
+    let st = it.stats();
     let state = if a.state {
         let parts: Vec<String> = y.iter().map(|v| format!("{v:e}")).collect();
         format!(",\"y_final\":[{}]", parts.join(","))

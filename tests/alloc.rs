@@ -3,7 +3,8 @@
 //! single heap allocation, counted by an instrumented global allocator; a
 //! 200-dof dense `MechanicalSystem` with 10 Jenkins contacts solves (mode
 //! switches included) without allocating per step; Rodas5p on the series-LuGre
-//! ring (cell layout, blocks of 5) neither.
+//! ring (cell layout, blocks of 5) neither, nor the multirate RODAS4 on the
+//! 30- and 300-blade chains (windows of local substeps).
 //!
 //! The counter is global, so no other thread may run while it counts: this
 //! file has no test harness (`harness = false` in Cargo.toml; libtest's main
@@ -180,6 +181,36 @@ fn no_allocation_per_step_after_warm_up() -> Result<()> {
             0,
             "Rodas4Variational allocated {n} times up to t = {}",
             rv.t()
+        );
+    }
+    // the multirate RODAS4 (windows of local substeps, every buffer sized by
+    // the system in `init`): B30 and a 300-blade chain, windows of many sizes
+    for blades in [30, 300] {
+        use stickslip::integrate::{MultirateOptions, MultirateRodas4};
+        let wave = RampedHalfSine::running_wave(1.0, 0.1, 1.0, blades, 1)?;
+        let chain = Chain::cyclic(blades, law()?, wave, params())?;
+        let mut mr = MultirateRodas4::new(MultirateOptions::new(tol))?;
+        mr.init(&chain, 0.0, &chain.rest_state(), 1e3)?;
+        for _ in 0..10 {
+            mr.step(&chain)?;
+        }
+        let before = mr.stats();
+        let region = Region::new(GLOBAL);
+        for _ in 0..600 {
+            mr.step(&chain)?;
+        }
+        let change = region.change();
+        let n = change.allocations + change.reallocations;
+        let after = mr.stats();
+        // the counted steps refined windows (the check could fail), of more than one size
+        assert!(after.windows > before.windows + 100, "{before:?} {after:?}");
+        assert!(after.local_accepted > before.local_accepted + 100);
+        assert_eq!(
+            n,
+            0,
+            "MultirateRodas4 on {blades} blades allocated {n} times up to t = {} ({} windows)",
+            mr.t(),
+            after.windows - before.windows
         );
     }
     // Rodas4 with the dense LU (the model has no block structure)

@@ -55,6 +55,28 @@ pub trait Excitation: fmt::Debug + Send + Sync {
         None
     }
 
+    /// The first time strictly after `t` at which the force on body `body`
+    /// is not smooth, or `None`: what a multirate step
+    /// ([`MultirateRodas4`](crate::integrate::MultirateRodas4)) refines per
+    /// body. The default is [`Self::next_kink`], a kink of *any* body
+    /// (correct, but every body then counts as kinked there); excitations
+    /// with per-body kinks (the running wave) override it.
+    ///
+    /// ```
+    /// use stickslip::excitation::{Excitation, RampedHalfSine};
+    /// let wave = RampedHalfSine::running_wave(1.0, 0.1, 1.0, 4, 1)?;
+    /// // blade i's pulse edges: ωt + iπ/2 = mπ
+    /// let k1 = wave.next_kink_of(1, 0.0).unwrap();
+    /// assert!((k1 - std::f64::consts::FRAC_PI_2).abs() < 1e-12);
+    /// let first = (0..4).filter_map(|i| wave.next_kink_of(i, 0.0)).fold(f64::INFINITY, f64::min);
+    /// assert_eq!(Some(first), wave.next_kink(0.0));
+    /// # Ok::<(), stickslip::Error>(())
+    /// ```
+    fn next_kink_of(&self, body: usize, t: f64) -> Option<f64> {
+        let _ = body;
+        self.next_kink(t)
+    }
+
     /// The excitation period, if the excitation is periodic (ignoring a ramp).
     fn period(&self) -> Option<f64> {
         None
@@ -94,6 +116,9 @@ impl<E: Excitation + ?Sized> Excitation for Box<E> {
     }
     fn next_kink(&self, t: f64) -> Option<f64> {
         (**self).next_kink(t)
+    }
+    fn next_kink_of(&self, body: usize, t: f64) -> Option<f64> {
+        (**self).next_kink_of(body, t)
     }
     fn period(&self) -> Option<f64> {
         (**self).period()
@@ -349,6 +374,21 @@ impl RampedHalfSine {
         sw * cp + cw * sp
     }
 
+    /// The first pulse edge of blade `i` strictly after `t`: `s_i = 0` at
+    /// `ωt + iΔφ = mπ`.
+    #[inline]
+    fn blade_kink(&self, i: usize, t: f64) -> f64 {
+        let offset = i as f64 * self.phase_step;
+        let m = ((self.omega * t + offset) / PI).floor() + 1.0;
+        let tk = (m * PI - offset) / self.omega;
+        if tk <= t {
+            // rounding put the kink on or before t: take the one after
+            ((m + 1.0) * PI - offset) / self.omega
+        } else {
+            tk
+        }
+    }
+
     /// The ramp `1 − e^{−βt}` of eq. 13.
     #[inline]
     fn ramp(&self, t: f64) -> f64 {
@@ -392,16 +432,14 @@ impl Excitation for RampedHalfSine {
         // s_i = 0 at ω t + i Δφ = m π: the next such time for every blade.
         let mut next = f64::INFINITY;
         for i in 0..self.amplitude.len() {
-            let offset = i as f64 * self.phase_step;
-            let m = ((self.omega * t + offset) / PI).floor() + 1.0;
-            let mut tk = (m * PI - offset) / self.omega;
-            if tk <= t {
-                // rounding put the kink on or before t: take the one after
-                tk = ((m + 1.0) * PI - offset) / self.omega;
-            }
-            next = next.min(tk);
+            next = next.min(self.blade_kink(i, t));
         }
         next.is_finite().then_some(next)
+    }
+
+    fn next_kink_of(&self, body: usize, t: f64) -> Option<f64> {
+        // unloaded bodies (beyond the blades) have no force, so no kink
+        (body < self.amplitude.len()).then(|| self.blade_kink(body, t))
     }
 
     fn period(&self) -> Option<f64> {
@@ -430,6 +468,12 @@ impl<A: Excitation, B: Excitation> Excitation for Sum<A, B> {
     }
     fn next_kink(&self, t: f64) -> Option<f64> {
         match (self.0.next_kink(t), self.1.next_kink(t)) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (a, b) => a.or(b),
+        }
+    }
+    fn next_kink_of(&self, body: usize, t: f64) -> Option<f64> {
+        match (self.0.next_kink_of(body, t), self.1.next_kink_of(body, t)) {
             (Some(a), Some(b)) => Some(a.min(b)),
             (a, b) => a.or(b),
         }

@@ -163,6 +163,28 @@ impl BlockTridiagonalLu {
         })
     }
 
+    /// Resizes the factors to `blocks` block rows of the same block size and
+    /// topology, reusing the buffers (no allocation when `blocks` is at most
+    /// the largest size they have held: the multirate step's windows).
+    pub(crate) fn set_blocks(&mut self, blocks: usize) -> Result<()> {
+        let cyclic = dispatch!(&self.inner, c => c.cyclic);
+        let min = if cyclic { 3 } else { 1 };
+        if blocks < min {
+            return Err(Error::DimensionMismatch {
+                what: "block rows of a block-tridiagonal matrix",
+                expected: min,
+                found: blocks,
+            });
+        }
+        self.condensed_active = false;
+        self.block_too = false;
+        dispatch!(&mut self.inner, c => c.set_blocks(blocks));
+        if let Some(c) = self.condensed.as_mut() {
+            c.set_blocks(blocks);
+        }
+        Ok(())
+    }
+
     /// Allows (`true`, the default) or forbids the velocity condensation of
     /// chain matrices in [`Self::factor_shifted`] (for comparisons: the
     /// block elimination then factors every matrix).
@@ -626,6 +648,21 @@ impl<const B: usize> Core<B> {
 
     fn block(&self) -> usize {
         B
+    }
+
+    /// Resizes the buffers to `n` block rows (within their capacity: no
+    /// allocation when `n` is at most the size they were created with).
+    fn set_blocks(&mut self, n: usize) {
+        let m = if self.cyclic { n - 1 } else { n };
+        let z = [[0.0; B]; B];
+        self.n = n;
+        for v in [&mut self.pinv, &mut self.q, &mut self.w] {
+            v.resize(m, z);
+        }
+        if self.cyclic {
+            self.v.resize(m, z);
+            self.g.resize(m, z);
+        }
     }
 
     /// Factors `shift·I − A`; `false` on a zero pivot, non-finite entries or

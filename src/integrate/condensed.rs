@@ -105,6 +105,13 @@ impl Condensed {
         })
     }
 
+    /// Resizes the buffers to `blocks` bodies (no allocation within their
+    /// capacity); `blocks` is admissible for the topology (checked by the caller).
+    pub(crate) fn set_blocks(&mut self, blocks: usize) {
+        self.bodies.resize(blocks, Body::default());
+        self.rows.resize(blocks, ChainRow::default());
+    }
+
     /// Factors `shift·I − A`; `false` if `A` does not have the chain's
     /// pattern, a pivot is zero or not finite, or the pivots grow beyond
     /// [`GROWTH_LIMIT`] times the largest entry.

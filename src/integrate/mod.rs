@@ -10,7 +10,10 @@
 //! * [`Rodas5p`] — L-stable Rosenbrock method of order 5(4) (Steinebach 2023)
 //!   for tight tolerances;
 //! * [`Ros34pw2`] — L-stable Rosenbrock-W method of order 3(2) (Rang &
-//!   Angermann 2005) that reuses one Jacobian and factorisation over many steps.
+//!   Angermann 2005) that reuses one Jacobian and factorisation over many steps;
+//! * [`MultirateRodas4`] — multirate RODAS4 for chains ([`OdeWindow`](crate::system::OdeWindow),
+//!   Savcenco, Hundsdorfer & Verwer 2007): a long global step, local substeps
+//!   for the windows of cells in a fast phase or at a pulse edge.
 //!
 //! Every integrator steps exactly onto the kinks of the excitation
 //! ([`OdeSystem::next_kink`]) and onto the stop time. Events (zero crossings of
@@ -41,6 +44,7 @@ mod condensed;
 mod dopri5;
 mod driver;
 pub(crate) mod linalg;
+mod multirate;
 mod rk4;
 mod rodas5p;
 pub(crate) mod rosenbrock;
@@ -53,6 +57,9 @@ pub(crate) use driver::locate;
 pub use driver::{
     solve, solve_more, Direction, Event, EventRecord, EventSource, Failure, Output, SolveOptions,
     Trajectory, DEFAULT_MAX_OUTPUT, DEFAULT_MAX_STEPS,
+};
+pub use multirate::{
+    MultirateOptions, MultirateRodas4, MultirateStats, DEFAULT_MAX_MULTIRATE_STEPS,
 };
 pub use rk4::Rk4;
 pub use rodas5p::{Rodas5p, Rodas5pTableau};

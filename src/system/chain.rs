@@ -6,6 +6,7 @@ use nalgebra::DMatrix;
 use super::structure::JacobianSink;
 use super::{
     BlockTridiagonal, ChainJacobian, FrictionSystem, JacobianStructure, OdeJacobian, OdeSystem,
+    OdeWindow,
 };
 use super::{Contact, Matrices, MechanicalSystem};
 use crate::error::{finite, non_negative, positive, Error, Result};
@@ -342,6 +343,138 @@ impl<L: FrictionLaw> Kernel<'_, L> {
         }
     }
 
+    /// Whether contact `j` exists and joins the window's local bodies
+    /// `la − 1`, `la` (local index `la` of the window buffer, the left halo
+    /// at 0): contact `j = first + la − 1 (mod N)`; an open chain has no
+    /// contact left of body 0 and none after its last body.
+    #[inline]
+    fn window_contact(&self, cyclic: bool, first: usize, la: usize) -> Option<usize> {
+        let nb = self.bodies();
+        let j = (first + nb + la - 1) % nb; // contact j joins global bodies j, j + 1
+        let exists = j < self.contacts() && !(la == 0 && !cyclic && first == 0);
+        exists.then_some(j)
+    }
+
+    /// Eq. 8 / 12 on the window of the `dy.len() / stride` bodies `first,
+    /// first + 1, …` (mod `N`), `y` holding the left halo body, the window
+    /// and the right halo body ([`super::OdeWindow::rhs_window`]): the same
+    /// forces as [`Self::rhs`] on those bodies.
+    fn rhs_window<E: Excitation + ?Sized>(
+        &self,
+        exc: &E,
+        cyclic: bool,
+        t: f64,
+        first: usize,
+        y: &[f64],
+        dy: &mut [f64],
+    ) {
+        let s = self.stride;
+        let nb = self.bodies();
+        let m = dy.len() / s;
+        let omega = self.omega;
+        // excitation forces a chunk at a time (no allocation), both sides of the wrap
+        const CHUNK: usize = 32;
+        let mut forces = [0.0; CHUNK];
+        let mut c0 = 0;
+        while c0 < m {
+            let g0 = (first + c0) % nb;
+            let len = (m - c0).min(CHUNK).min(nb - g0);
+            exc.forces(t, g0, &mut forces[..len]);
+            for (q, &f) in forces[..len].iter().enumerate() {
+                let c = c0 + q;
+                let w = omega[g0 + q];
+                let (x, v) = (y[s * (c + 1)], y[s * (c + 1) + 1]);
+                dy[s * c] = v;
+                dy[s * c + 1] = f - w * w * x - 2.0 * self.damping * w * v;
+                if s == 3 {
+                    dy[s * c + 2] = 0.0;
+                }
+            }
+            c0 += len;
+        }
+        // contacts: the one from the left halo to body 0, then one per body
+        // (local buffer index la = c, lb = c + 1 for c = 0 ..= m)
+        for la in 0..=m {
+            let Some(j) = self.window_contact(cyclic, first, la) else {
+                continue;
+            };
+            let lb = la + 1;
+            let z = if s == 3 { y[s * la + 2] } else { 0.0 };
+            let st = ContactState::sliding(y[s * lb + 1] - y[s * la + 1]).with_z(z);
+            let (f, zdot) = self.laws[j].coefficient_and_rate(&st);
+            let q = self.loads[j] * f + self.coupling[j] * (y[s * lb] - y[s * la]);
+            if la >= 1 {
+                dy[s * (la - 1) + 1] += q;
+                if s == 3 {
+                    dy[s * (la - 1) + 2] = zdot;
+                }
+            }
+            if lb <= m {
+                dy[s * (lb - 1) + 1] -= q;
+            }
+        }
+    }
+
+    /// `∂F/∂y` of the window of [`Self::rhs_window`] with respect to its own
+    /// bodies into `jac`, an open chain form of the window's bodies (the
+    /// halo's columns left out).
+    fn jacobian_window(&self, cyclic: bool, first: usize, y: &[f64], jac: &mut ChainJacobian) {
+        let s = self.stride;
+        let nb = self.bodies();
+        jac.fill_zero();
+        let rows = jac.rows_mut();
+        let m = rows.len();
+        for (c, r) in rows.iter_mut().enumerate() {
+            let w = self.omega[(first + c) % nb];
+            r.x_v += 1.0;
+            r.v_x += -w * w;
+            r.v_v += -2.0 * self.damping * w;
+        }
+        for la in 0..=m {
+            let Some(j) = self.window_contact(cyclic, first, la) else {
+                continue;
+            };
+            let lb = la + 1;
+            let z = if s == 3 { y[s * la + 2] } else { 0.0 };
+            let st = ContactState::sliding(y[s * lb + 1] - y[s * la + 1]).with_z(z);
+            let p = self.laws[j].partials(&st);
+            let (n, k) = (self.loads[j], self.coupling[j]);
+            let (a_in, b_in) = (la >= 1, lb <= m);
+            if a_in {
+                let ra = &mut rows[la - 1];
+                ra.v_v += -(n * p.df_dv);
+                ra.v_x += -k;
+                if b_in {
+                    ra.v_vn += n * p.df_dv;
+                    ra.v_xn += k;
+                }
+                if s == 3 {
+                    ra.v_z += n * p.df_dz;
+                }
+            }
+            if b_in {
+                let rb = &mut rows[lb - 1];
+                rb.v_v += -(n * p.df_dv);
+                rb.v_x += -k;
+                if a_in {
+                    rb.v_vp += n * p.df_dv;
+                    rb.v_xp += k;
+                    if s == 3 {
+                        rb.v_zp += -(n * p.df_dz);
+                    }
+                }
+            }
+            if s == 3 && a_in {
+                let ra = &mut rows[la - 1];
+                if b_in {
+                    ra.z_vn += p.dzdot_dv;
+                }
+                ra.z_v += -p.dzdot_dv;
+                ra.z_z += p.dzdot_dz;
+            }
+        }
+    }
+
     fn mechanical_energy(&self, y: &[f64]) -> f64 {
         let s = self.stride;
         let mut e = 0.0;
@@ -502,6 +635,48 @@ macro_rules! chain_impls {
                     Some(law) if law.has_velocity_kink() => k.contact(j, y).v_rel,
                     _ => 1.0,
                 }
+            }
+        }
+        impl<$(const $n: usize,)? L: FrictionLaw, E: Excitation> OdeWindow for $t<$($n,)? L, E> {
+            fn cells(&self) -> usize {
+                self.kernel().bodies()
+            }
+            fn cell_states(&self) -> usize {
+                self.kernel().stride
+            }
+            fn topology(&self) -> Topology {
+                if self.is_cyclic() {
+                    Topology::Cyclic
+                } else {
+                    Topology::Open
+                }
+            }
+            fn rhs_window(&self, t: f64, first: usize, y: &[f64], dy: &mut [f64]) {
+                self.kernel()
+                    .rhs_window(&self.excitation, self.is_cyclic(), t, first, y, dy)
+            }
+            fn jacobian_window(
+                &self,
+                _t: f64,
+                first: usize,
+                y: &[f64],
+                jac: &mut ChainJacobian,
+            ) -> bool {
+                let k = self.kernel();
+                let m = jac.rows().len();
+                if jac.is_cyclic()
+                    || jac.states() != k.stride
+                    || m >= k.bodies()
+                    || first >= k.bodies()
+                    || y.len() != k.stride * (m + 2)
+                {
+                    return false;
+                }
+                k.jacobian_window(self.is_cyclic(), first, y, jac);
+                true
+            }
+            fn cell_kink(&self, cell: usize, t0: f64, t1: f64) -> Option<f64> {
+                self.excitation.next_kink_of(cell, t0).filter(|&k| k < t1)
             }
         }
         impl<$(const $n: usize,)? L: FrictionLaw, E: Excitation> FrictionSystem for $t<$($n,)? L, E> {

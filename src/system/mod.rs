@@ -291,6 +291,75 @@ pub trait OdeJacobian: OdeSystem {
     }
 }
 
+/// A chain of **cells** (bodies with their states) whose right-hand side and
+/// Jacobian can be evaluated on a **window**: a contiguous run of cells, with
+/// the states of the two cells next to it (the **halo**) given. The opt-in
+/// capability of the multirate step
+/// [`MultirateRodas4`](crate::integrate::MultirateRodas4), which integrates a
+/// window again with its own substeps while the rest of the chain keeps the
+/// long step (Savcenco, Hundsdorfer & Verwer, BIT 47 (2007) 137–155).
+///
+/// The state is laid out by cell: cell `i` owns entries
+/// `s·i .. s·(i + 1)` (`s` = [`Self::cell_states`]), and `F` of a cell depends
+/// only on its own states and on those of its two neighbours (cell `i − 1`
+/// and `i + 1`, modulo [`Self::cells`] in a cyclic chain), as in eq. 8 / 12.
+/// The chains [`Chain`] and [`CyclicChain`] implement it (any excitation; the
+/// cell kinks are [`Excitation::next_kink_of`](crate::excitation::Excitation::next_kink_of)).
+///
+/// # Panics
+///
+/// Like [`OdeSystem::rhs`], the methods index like slices: a window
+/// `first ≥ cells()` or buffers of other lengths than documented may panic.
+///
+/// ```
+/// use stickslip::prelude::*;
+/// use stickslip::system::{ChainParams, OdeWindow};
+/// let law = LuGre::new(Stribeck::new(0.4, 0.3, 0.01, 2.0)?, 1e4, 100.0, 0.0)?;
+/// let wave = RampedHalfSine::running_wave(1.0, 0.1, 1.0, 6, 1)?;
+/// let ring = Chain::cyclic(6, law, wave, ChainParams::default())?;
+/// let y: Vec<f64> = (0..18).map(|i| 1e-3 * (i as f64).sin()).collect();
+/// let mut full = vec![0.0; 18];
+/// ring.rhs(1.0, &y, &mut full);
+/// // the window of cells 5, 0 (across the wrap), halo cells 4 and 1
+/// let halo: Vec<f64> = [4, 5, 0, 1].iter().flat_map(|&i| y[3 * i..3 * i + 3].to_vec()).collect();
+/// let mut dy = vec![0.0; 6];
+/// ring.rhs_window(1.0, 5, &halo, &mut dy);
+/// // the same forces, summed in another order: equal to rounding
+/// let want = [&full[15..18], &full[..3]].concat();
+/// assert!(dy.iter().zip(&want).all(|(a, b)| (a - b).abs() <= 1e-14 * b.abs().max(1.0)));
+/// # Ok::<(), stickslip::Error>(())
+/// ```
+pub trait OdeWindow: OdeJacobian {
+    /// Number of cells (bodies).
+    fn cells(&self) -> usize;
+
+    /// States per cell (2: `x, v`; 3: `x, v, z`); `cells() · cell_states()`
+    /// is [`OdeSystem::dim`].
+    fn cell_states(&self) -> usize;
+
+    /// Whether the last cell is coupled to the first.
+    fn topology(&self) -> Topology;
+
+    /// `F` of the window of the `m = dy.len() / cell_states()` cells
+    /// `first, first + 1, …` (modulo `cells()` in a cyclic chain) at `t`
+    /// into `dy`. `y` holds `m + 2` cells: the left halo cell `first − 1`,
+    /// the window, the right halo cell `first + m`; halo cells that do not
+    /// exist (the ends of an open chain) are ignored. With the true states in
+    /// `y`, `dy` equals the window's rows of [`OdeSystem::rhs`].
+    fn rhs_window(&self, t: f64, first: usize, y: &[f64], dy: &mut [f64]);
+
+    /// `∂F/∂y` of the same window with respect to its own cells (the halo's
+    /// columns left out: the halo is a given function of time) into `jac`,
+    /// an **open** chain form of `m < cells()` cells; every entry overwritten.
+    /// Returns `false` (writing nothing) if `jac` or `y` do not fit.
+    fn jacobian_window(&self, t: f64, first: usize, y: &[f64], jac: &mut ChainJacobian) -> bool;
+
+    /// The first kink of cell `cell`'s right-hand side in time (a pulse edge
+    /// of its excitation, [`Excitation::next_kink_of`](crate::excitation::Excitation::next_kink_of))
+    /// strictly after `t0` and before `t1`, if any.
+    fn cell_kink(&self, cell: usize, t0: f64, t1: f64) -> Option<f64>;
+}
+
 /// A mechanical system with friction contacts.
 ///
 /// # Panics

@@ -135,6 +135,32 @@ impl BlockTridiagonal {
         })
     }
 
+    /// Resizes to `blocks` block rows of the same block size and topology,
+    /// reusing the buffers (no allocation when `blocks` is at most the
+    /// largest size they have held); the entries are to be overwritten.
+    pub(crate) fn set_blocks(&mut self, blocks: usize) -> Result<()> {
+        let min = if self.cyclic { 3 } else { 1 };
+        if blocks < min {
+            return Err(Error::DimensionMismatch {
+                what: "block rows of a block-tridiagonal matrix",
+                expected: min,
+                found: blocks,
+            });
+        }
+        let len = (self.b * self.b)
+            .checked_mul(blocks)
+            .ok_or(Error::DimensionMismatch {
+                what: "entries of a block-tridiagonal matrix",
+                expected: usize::MAX,
+                found: usize::MAX,
+            })?;
+        self.n = blocks;
+        for v in [&mut self.diag, &mut self.upper, &mut self.lower] {
+            v.resize(len, 0.0);
+        }
+        Ok(())
+    }
+
     /// A zero matrix of the given structure; `None` for
     /// [`JacobianStructure::Dense`] or an inadmissible size.
     pub fn with_structure(structure: JacobianStructure) -> Option<Self> {
@@ -456,6 +482,22 @@ impl ChainJacobian {
     /// Sets every entry to zero.
     pub fn fill_zero(&mut self) {
         self.rows.fill(ChainRow::default());
+    }
+
+    /// Resizes to `bodies` bodies of the same states and topology (entries
+    /// of kept bodies unchanged, new ones zero), reusing the buffer: no
+    /// allocation when `bodies` is at most the largest size it has held.
+    pub(crate) fn set_bodies(&mut self, bodies: usize) -> Result<()> {
+        let min = if self.cyclic { 3 } else { 1 };
+        if bodies < min {
+            return Err(Error::DimensionMismatch {
+                what: "bodies of a chain Jacobian",
+                expected: min,
+                found: bodies,
+            });
+        }
+        self.rows.resize(bodies, ChainRow::default());
+        Ok(())
     }
 
     /// Writes the matrix into the block store `out` of the same structure
