@@ -5,8 +5,8 @@
 //! one implicit step (block and dense linear algebra; Rodas5P and the
 //! Rosenbrock-W method Ros34pw2 with a fresh and a reused factorisation),
 //! B30 over t ∈ [0, 20] (Rodas4, Rodas5P, Ros34pw2),
-//! the N-scaling series, and the multirate RODAS4 (one global step with its
-//! windows from a state in stick-slip motion; B30 over [0, 20]; the N-scaling
+//! the N-scaling series, and the multirate RODAS4 (eleven global steps with
+//! their windows from a state in stick-slip motion; B30 over [0, 20]; the N-scaling
 //! series on [0, 2] against Rodas4 in the same group).
 //!
 //! ```text
@@ -279,9 +279,9 @@ fn multirate(c: &mut Criterion) {
     let opts = || MultirateOptions::new(tol());
     let mut g = c.benchmark_group("multirate");
     g.sample_size(10).measurement_time(Duration::from_secs(10));
-    // one accepted global step (its windows included) from B30's state at
-    // t = 12, in stick-slip motion; the integrator is restarted there
-    // (init sizes the buffers, outside the timing)
+    // eleven accepted global steps (their windows included) from B30's state
+    // at t = 12, in stick-slip motion; the integrator is restarted there
+    // (init, which sizes the buffers, outside the timing)
     let sys = chain(30);
     let y12 = {
         let mut mr = MultirateRodas4::new(opts()).expect("options");
@@ -289,12 +289,14 @@ fn multirate(c: &mut Criterion) {
             .expect("B30")
             .to_vec()
     };
-    let mut mr = MultirateRodas4::new(opts()).expect("options");
     g.bench_function("step_n30", |b| {
         b.iter_batched(
-            || (),
-            |()| {
+            || {
+                let mut mr = MultirateRodas4::new(opts()).expect("options");
                 mr.init(&sys, 12.0, &y12, 1e3).expect("init");
+                mr
+            },
+            |mut mr| {
                 // the first step from h0 = 1e-5, then ten at the controller's size
                 for _ in 0..11 {
                     mr.step(&sys).expect("step");
