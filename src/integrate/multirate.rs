@@ -817,15 +817,7 @@ impl MultirateRodas4 {
             ..
         } = self;
         let (k, y, y1g) = (&*k, &*y, &mut *y1);
-        let ctx = Halo {
-            cells,
-            cyclic,
-            first,
-            m,
-            s,
-            t,
-            hg,
-        };
+        let ctx = Halo::new(k, y, y1g, (cells, cyclic), (first, m, s), t, hg);
         stats.windows += 1;
         // local state with halo slots: yw = [halo, cells, halo]
         for c in 0..m {
@@ -853,7 +845,7 @@ impl MultirateRodas4 {
                 }
             }
             // F and J at the substep start
-            ctx.fill(k, y, y1g, tau, &mut yw[..w]);
+            ctx.fill(tau, &mut yw[..w]);
             sys.rhs_window(tau, first, &yw[..w], &mut f0w[..d]);
             if !sys.jacobian_window(tau, first, &yw[..w], &mut bufs.cj) {
                 return Err(Error::Unsupported {
@@ -879,7 +871,7 @@ impl MultirateRodas4 {
                     let dt = (f64::EPSILON * tau.abs().max(1e-5)).sqrt().min(0.5 * hc);
                     let dt = (tau + dt) - tau;
                     halo[..w].copy_from_slice(&yw[..w]);
-                    ctx.fill(k, y, y1g, tau + dt, &mut halo[..w]);
+                    ctx.fill(tau + dt, &mut halo[..w]);
                     sys.rhs_window(tau + dt, first, &halo[..w], &mut ftw[..d]);
                     for (dv, f) in ftw[..d].iter_mut().zip(&f0w[..d]) {
                         *dv = (*dv - f) / dt;
@@ -912,7 +904,7 @@ impl MultirateRodas4 {
                                 }
                             }
                         }
-                        ctx.fill(k, y, y1g, tt, &mut halo[..w]);
+                        ctx.fill(tt, &mut halo[..w]);
                         sys.rhs_window(tt, first, &halo[..w], ks);
                     }
                     for (kj, &c) in done.iter().zip(&C[st]) {
@@ -973,53 +965,87 @@ impl MultirateRodas4 {
     }
 }
 
-/// Where a window's halo cells come from: the global step `[t, t + hg]`.
+/// Most states per cell (the chain form has 2 or 3).
+const MAX_CELL_STATES: usize = 3;
+
+/// Where a window's halo cells come from: the global step `[t, t + hg]`'s
+/// dense output (`rodas.f` `CONTRO`:
+/// `y(t + θH) = (1 − θ) y₀ + θ (y₁ + (1 − θ)(c₂ + θ c₃))`, `c_r = Σ_j d_rj k_j`),
+/// its coefficients `y₀, y₁, c₂, c₃` of the two halo cells taken once per
+/// window from the global step's `y₀`, `y₁` (before the windows overwrite it:
+/// halo cells are never in a window) and stages `k`.
 struct Halo {
-    cells: usize,
-    cyclic: bool,
-    first: usize,
-    m: usize,
     s: usize,
     t: f64,
     hg: f64,
+    /// Offset of the right halo cell in a window buffer.
+    right_at: usize,
+    /// Left and right halo cell (absent at the ends of an open chain):
+    /// `[y₀, y₁, c₂, c₃]` per state.
+    sides: [Option<[[f64; 4]; MAX_CELL_STATES]>; 2],
 }
 
 impl Halo {
-    /// The halo cells of `buf` (layout: halo, `m` cells, halo) at time `tt`
-    /// from the global step's dense output (`rodas.f` `CONTRO`:
-    /// `y(t + θH) = (1 − θ) y₀ + θ (y₁ + (1 − θ)(c₂ + θ c₃))`,
-    /// `c_r = Σ_j d_rj k_j`), from the global step's `y₀`, `y₁` (before the
-    /// windows overwrite it: halo cells are never in a window) and stages `k`.
-    fn fill(&self, k: &[Vec<f64>; 6], y0: &[f64], y1: &[f64], tt: f64, buf: &mut [f64]) {
-        let (cells, s, m) = (self.cells, self.s, self.m);
-        let theta = (tt - self.t) / self.hg;
-        let th1 = 1.0 - theta;
-        let left = if self.first > 0 {
-            Some(self.first - 1)
-        } else if self.cyclic {
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        k: &[Vec<f64>; 6],
+        y0: &[f64],
+        y1: &[f64],
+        (cells, cyclic): (usize, bool),
+        (first, m, s): (usize, usize, usize),
+        t: f64,
+        hg: f64,
+    ) -> Self {
+        let left = if first > 0 {
+            Some(first - 1)
+        } else if cyclic {
             Some(cells - 1)
         } else {
             None
         };
-        let r = self.first + m;
+        let r = first + m;
         let right = if r < cells {
             Some(r)
-        } else if self.cyclic {
+        } else if cyclic {
             Some(r - cells)
         } else {
             None
         };
-        for (cell, at) in [(left, 0), (right, s * (m + 1))] {
+        let coefficients = |cell: Option<usize>| {
+            cell.map(|i| {
+                let mut v = [[0.0; 4]; MAX_CELL_STATES];
+                for (q, vq) in v.iter_mut().enumerate().take(s) {
+                    let c = s * i + q;
+                    let (mut c2, mut c3) = (0.0, 0.0);
+                    for j in 0..5 {
+                        c2 += DENSE[0][j] * k[j][c];
+                        c3 += DENSE[1][j] * k[j][c];
+                    }
+                    *vq = [y0[c], y1[c], c2, c3];
+                }
+                v
+            })
+        };
+        Self {
+            s,
+            t,
+            hg,
+            right_at: s * (m + 1),
+            sides: [coefficients(left), coefficients(right)],
+        }
+    }
+
+    /// The halo cells of `buf` (layout: halo, `m` cells, halo) at time `tt`.
+    fn fill(&self, tt: f64, buf: &mut [f64]) {
+        let s = self.s;
+        let theta = (tt - self.t) / self.hg;
+        let th1 = 1.0 - theta;
+        for (side, at) in self.sides.iter().zip([0, self.right_at]) {
             let out = &mut buf[at..at + s];
-            match cell {
-                Some(i) => {
-                    for (o, c) in out.iter_mut().zip(s * i..s * (i + 1)) {
-                        let (mut c2, mut c3) = (0.0, 0.0);
-                        for j in 0..5 {
-                            c2 += DENSE[0][j] * k[j][c];
-                            c3 += DENSE[1][j] * k[j][c];
-                        }
-                        *o = th1 * y0[c] + theta * (y1[c] + th1 * (c2 + theta * c3));
+            match side {
+                Some(v) => {
+                    for (o, &[a, b, c2, c3]) in out.iter_mut().zip(v) {
+                        *o = th1 * a + theta * (b + th1 * (c2 + theta * c3));
                     }
                 }
                 None => out.fill(0.0),
