@@ -854,6 +854,48 @@ mod tests {
         a
     }
 
+    /// Factors resized from a larger matrix (`set_blocks`, the multirate
+    /// step's windows) solve a smaller one bit for bit as fresh factors do,
+    /// through the block elimination and through the condensation of a
+    /// chain-pattern matrix.
+    #[test]
+    fn resized_factors_equal_fresh_ones() {
+        for (b, condense) in [(3, false), (2, false), (3, true)] {
+            let mut big_lu =
+                BlockTridiagonalLu::new(random(b, 12, false, 3).structure()).expect("structure");
+            big_lu.set_condensation(condense);
+            for (n, seed) in [(12, 3), (7, 4), (9, 5), (1, 6), (7, 7)] {
+                let mut a = random(b, n, false, seed);
+                if condense {
+                    // the chain pattern: x rows ẋ = v, z rows of v only
+                    let mut cj = ChainJacobian::new(b, n, false).expect("size");
+                    let mut st = seed;
+                    for r in cj.rows_mut() {
+                        r.x_v = 1.0;
+                        (r.v_x, r.v_v, r.v_xn, r.v_vn) = (-1.0, -2.0, 0.3, lcg(&mut st));
+                        (r.v_xp, r.v_vp, r.v_z, r.z_v, r.z_z) =
+                            (0.2, lcg(&mut st), 0.5, lcg(&mut st), -3.0);
+                    }
+                    cj.write_blocks(&mut a).expect("structure");
+                }
+                big_lu.set_blocks(n).expect("size");
+                big_lu.factor_shifted(4.0, &a).expect("regular");
+                assert_eq!(big_lu.is_condensed(), condense);
+                let mut fresh = BlockTridiagonalLu::new(a.structure()).expect("structure");
+                fresh.set_condensation(condense);
+                fresh.factor_shifted(4.0, &a).expect("regular");
+                let mut st = seed + 100;
+                let rhs: Vec<f64> = (0..a.dim()).map(|_| lcg(&mut st)).collect();
+                let (mut x, mut y) = (rhs.clone(), rhs);
+                big_lu.solve(&mut x).expect("length");
+                fresh.solve(&mut y).expect("length");
+                assert_eq!(x, y, "b {b} n {n} condensed {condense}");
+            }
+        }
+        let mut lu = BlockTridiagonalLu::new(random(3, 5, true, 1).structure()).expect("cyclic");
+        assert!(lu.set_blocks(2).is_err());
+    }
+
     fn check(b: usize, n: usize, cyclic: bool, shift: f64) {
         let a = random(b, n, cyclic, 11 + (b * 100 + n) as u64);
         let dim = a.dim();
