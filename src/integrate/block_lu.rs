@@ -24,7 +24,7 @@
 
 use super::condensed::Condensed;
 use crate::error::{Error, Result};
-use crate::system::{BlockTridiagonal, ChainJacobian, JacobianStructure};
+use crate::system::{check_block_rows, BlockTridiagonal, ChainJacobian, JacobianStructure};
 
 /// Largest admissible growth `max |Schur complement| / max |M|` of the block
 /// elimination before it is declared unreliable.
@@ -129,14 +129,7 @@ impl BlockTridiagonalLu {
                 reason: "use a dense factorisation",
             });
         };
-        let min = if cyclic { 3 } else { 1 };
-        if blocks < min {
-            return Err(Error::DimensionMismatch {
-                what: "block rows of a block-tridiagonal matrix",
-                expected: min,
-                found: blocks,
-            });
-        }
+        check_block_rows(blocks, cyclic)?;
         let inner = match block {
             1 => Inner::B1(Core::new(blocks, cyclic)),
             2 => Inner::B2(Core::new(blocks, cyclic)),
@@ -168,14 +161,7 @@ impl BlockTridiagonalLu {
     /// the largest size they have held: the multirate step's windows).
     pub(crate) fn set_blocks(&mut self, blocks: usize) -> Result<()> {
         let cyclic = dispatch!(&self.inner, c => c.cyclic);
-        let min = if cyclic { 3 } else { 1 };
-        if blocks < min {
-            return Err(Error::DimensionMismatch {
-                what: "block rows of a block-tridiagonal matrix",
-                expected: min,
-                found: blocks,
-            });
-        }
+        check_block_rows(blocks, cyclic)?;
         self.condensed_active = false;
         self.block_too = false;
         dispatch!(&mut self.inner, c => c.set_blocks(blocks));

@@ -25,6 +25,7 @@ mod structure;
 pub use chain::{Chain, ChainLayout, ChainParams, CyclicChain, Topology};
 pub use mechanical::{Contact, Matrices, MechanicalSystem};
 pub use single::{Belt, BeltContact, MassParams, Oscillator, OscillatorParams};
+pub(crate) use structure::check_block_rows;
 pub use structure::{BlockTridiagonal, ChainJacobian, ChainRow, JacobianStructure, MAX_BLOCK};
 
 use nalgebra::DMatrix;

@@ -97,19 +97,26 @@ pub struct BlockTridiagonal {
     lower: Vec<f64>,
 }
 
+/// At least 1 block row, 3 for a cyclic matrix (with two blocks the corners
+/// would coincide with the off-diagonal blocks).
+pub(crate) fn check_block_rows(blocks: usize, cyclic: bool) -> Result<()> {
+    let min = if cyclic { 3 } else { 1 };
+    if blocks < min {
+        return Err(Error::DimensionMismatch {
+            what: "block rows of a block-tridiagonal matrix",
+            expected: min,
+            found: blocks,
+        });
+    }
+    Ok(())
+}
+
 impl BlockTridiagonal {
     /// Zero matrix of `blocks` block rows of `block × block` blocks; a cyclic
     /// one needs `blocks ≥ 3` (with two blocks the corners would coincide with
     /// the off-diagonal blocks).
     pub fn new(block: usize, blocks: usize, cyclic: bool) -> Result<Self> {
-        let min = if cyclic { 3 } else { 1 };
-        if blocks < min {
-            return Err(Error::DimensionMismatch {
-                what: "block rows of a block-tridiagonal matrix",
-                expected: min,
-                found: blocks,
-            });
-        }
+        check_block_rows(blocks, cyclic)?;
         if block == 0 {
             return Err(Error::DimensionMismatch {
                 what: "block size of a block-tridiagonal matrix",
