@@ -35,22 +35,26 @@ fn dopri() -> Result<Dopri5> {
     Ok(Dopri5::new(Tolerances::new(1e-12, 1e-14)?))
 }
 
-fn check(k: usize) -> Result<()> {
-    let chain = ring(k)?;
-    let t = chain.period().ok_or(Error::NonFinite { t: 0.0 })?;
-    let t0 = 0.3;
-    // a rough guess: 15 periods from rest
+/// A rough guess: 15 periods from rest, started at `t0`.
+fn warm_guess(chain: &Chain<Arctangent, RampedHalfSine>, t0: f64, t: f64) -> Result<Vec<f64>> {
     let warm = solve(
-        &chain,
+        chain,
         &mut Dopri5::new(Tolerances::new(1e-8, 1e-10)?),
         &chain.rest_state(),
         (t0, t0 + 15.0 * t),
         &SolveOptions::new(Output::Final),
     )?;
-    let guess = warm
+    Ok(warm
         .last_state()
         .ok_or(Error::NonFinite { t: t0 })?
-        .to_vec();
+        .to_vec())
+}
+
+fn check(k: usize) -> Result<()> {
+    let chain = ring(k)?;
+    let t = chain.period().ok_or(Error::NonFinite { t: 0.0 })?;
+    let t0 = 0.3;
+    let guess = warm_guess(&chain, t0, t)?;
     let wave = RotatingWave::new(N, 2, k)?;
     let opts = ShootingOptions::new().tolerance(1e-12)?.start_time(t0)?;
     let red = shoot_rotating_wave(&chain, &mut dopri()?, &guess, &wave, &opts)?;
@@ -177,17 +181,7 @@ fn rotating_wave_is_the_newton_krylov_orbit_and_its_start() -> Result<()> {
     let chain = ring(1)?;
     let t = chain.period().ok_or(Error::NonFinite { t: 0.0 })?;
     let t0 = 0.3;
-    let warm = solve(
-        &chain,
-        &mut Dopri5::new(Tolerances::new(1e-8, 1e-10)?),
-        &chain.rest_state(),
-        (t0, t0 + 15.0 * t),
-        &SolveOptions::new(Output::Final),
-    )?;
-    let guess = warm
-        .last_state()
-        .ok_or(Error::NonFinite { t: t0 })?
-        .to_vec();
+    let guess = warm_guess(&chain, t0, t)?;
     let wave = RotatingWave::new(N, 2, 1)?;
     let red = shoot_rotating_wave(
         &chain,

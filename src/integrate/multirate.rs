@@ -2,7 +2,7 @@
 //! Verwer, BIT 47 (2007) 137–155).
 
 use super::rosenbrock::{A, ALPHA, C, DENSE, GAMMA, GAMMA_I};
-use super::{at_stop, check_start, check_system, BlockTridiagonalLu, Tolerances};
+use super::{at_stop, check_start, check_system, clamp_step, BlockTridiagonalLu, Tolerances};
 use crate::error::{Error, Result};
 use crate::system::{BlockTridiagonal, ChainJacobian, JacobianStructure, OdeWindow, Topology};
 
@@ -148,18 +148,6 @@ fn factor(err: f64) -> f64 {
         6.0
     } else {
         (0.9 * err.powf(-0.25)).clamp(0.2, 6.0)
-    }
-}
-
-/// The library's step clamp: never past `t_end`, no sliver step before it.
-fn clamp(t: f64, h: f64, t_end: f64) -> f64 {
-    let h_max = t_end - t;
-    if h >= h_max || h > 0.99 * h_max {
-        h_max
-    } else if h > 0.5 * h_max {
-        0.5 * h_max
-    } else {
-        h
     }
 }
 
@@ -595,7 +583,7 @@ impl MultirateRodas4 {
                     max: self.opts.max_steps,
                 });
             }
-            let hc = clamp(t, h, t_end);
+            let hc = clamp_step(t, h, t_end, None);
             if hc < h_min(t) || !hc.is_finite() {
                 return Err(Error::StepSizeTooSmall { t, h: hc });
             }
@@ -863,7 +851,7 @@ impl MultirateRodas4 {
                         max: max_substeps,
                     });
                 }
-                let hc = clamp(tau, h, stop);
+                let hc = clamp_step(tau, h, stop, None);
                 if hc < h_min(tau) || !hc.is_finite() {
                     return Err(Error::StepSizeTooSmall { t: tau, h: hc });
                 }
