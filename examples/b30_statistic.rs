@@ -39,12 +39,13 @@
 //! ```
 //!
 //! `--integrator rodas4` is the library's Rodas4 (its dense output on the
-//! grid, one run from 0 to `T`). `--integrator multirate` is the bench-only
-//! multirate prototype of `examples/support/multirate.rs` with its default
-//! settings, run from 0 to `t_w` and then from grid point to grid point (it has
-//! no dense output); each of these segments starts with the mean global step
-//! of the previous one. `--perturb E` adds `E` to blade 0's displacement at
-//! `t = 0` (an ensemble member).
+//! grid, one run from 0 to `T`). `--integrator multirate` is the library's
+//! multirate RODAS4 (`stickslip::integrate::MultirateRodas4`) with the
+//! default `MultirateOptions`, run from 0 to `t_w` and then from grid point to
+//! grid point (it has no dense output); each of these segments starts
+//! (`MultirateOptions::h0`) with the mean global step of the previous one.
+//! `--perturb E` adds `E` to blade 0's displacement at `t = 0` (an ensemble
+//! member).
 //!
 //! `--divergence R2` runs the library's Rodas4 at `--rtol` and at `R2` (atol
 //! = 1e-3·rtol each) and prints the separation of the two trajectories every
@@ -60,14 +61,13 @@
 //! Each mode prints one JSON line; `wall_s` is the wall time of the
 //! integration alone (the quadrature of the samples is not counted).
 
-#[path = "support/multirate.rs"]
-mod multirate;
-
 use std::process::ExitCode;
 use std::time::Instant;
 
 use stickslip::analysis::chaos::{largest_lyapunov, uniform_mode_directions, LyapunovOptions};
+use stickslip::integrate::{MultirateOptions, MultirateRodas4, MultirateStats};
 use stickslip::prelude::*;
+use stickslip::system::OdeWindow;
 
 /// Command line of the example.
 #[derive(Debug, Clone)]
@@ -373,9 +373,7 @@ fn statistic(a: &Args) -> Result<String, String> {
                 )
             }
             "multirate" => {
-                use multirate::{MultirateRodas4, MultirateSettings, MultirateStats, Windowed};
-                let wsys = multirate::WindowedChain { chain: sys.clone() };
-                let mut set = MultirateSettings::new(tol);
+                let mut opts = MultirateOptions::new(tol);
                 let times = grid(a.window, a.t_end, m);
                 let mut total = MultirateStats::default();
                 let add = |total: &mut MultirateStats, s: MultirateStats| {
@@ -392,21 +390,22 @@ fn statistic(a: &Args) -> Result<String, String> {
                 };
                 let mut ys = Vec::with_capacity(m + 1);
                 let start = Instant::now();
-                let mut it = MultirateRodas4::new(set);
+                let mut it = MultirateRodas4::new(opts).map_err(e)?;
                 let mut y = if a.window > 0.0 {
-                    it.solve(&wsys, &y0, 0.0, a.window).map_err(e)?
+                    it.solve(&sys, &y0, 0.0, a.window).map_err(e)?.to_vec()
                 } else {
                     y0.clone()
                 };
-                let mut mean_h = a.window / it.stats.accepted.max(1) as f64;
-                add(&mut total, it.stats);
+                let mut mean_h = a.window / it.stats().accepted.max(1) as f64;
+                add(&mut total, it.stats());
                 ys.push(y.clone());
                 for w in times.windows(2) {
-                    set.h0 = mean_h.min(w[1] - w[0]);
-                    let mut it = MultirateRodas4::new(set);
-                    y = it.solve(&wsys, &y, w[0], w[1]).map_err(e)?;
-                    mean_h = (w[1] - w[0]) / it.stats.accepted.max(1) as f64;
-                    add(&mut total, it.stats);
+                    // each segment starts with the previous one's mean global step
+                    opts.h0 = mean_h.min(w[1] - w[0]);
+                    let mut it = MultirateRodas4::new(opts).map_err(e)?;
+                    y = it.solve(&sys, &y, w[0], w[1]).map_err(e)?.to_vec();
+                    mean_h = (w[1] - w[0]) / it.stats().accepted.max(1) as f64;
+                    add(&mut total, it.stats());
                     ys.push(y.clone());
                 }
                 let wall = start.elapsed().as_secs_f64();
@@ -421,7 +420,7 @@ fn statistic(a: &Args) -> Result<String, String> {
                     total.local_cell_attempts,
                     total.refined_cells,
                     total.rhs_evals,
-                    total.equivalent_attempts(wsys.cells())
+                    total.equivalent_attempts(sys.cells())
                 );
                 (times, ys, counters, wall, None)
             }

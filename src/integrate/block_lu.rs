@@ -24,7 +24,7 @@
 
 use super::condensed::Condensed;
 use crate::error::{Error, Result};
-use crate::system::{BlockTridiagonal, ChainJacobian, JacobianStructure};
+use crate::system::{check_block_rows, BlockTridiagonal, ChainJacobian, JacobianStructure};
 
 /// Largest admissible growth `max |Schur complement| / max |M|` of the block
 /// elimination before it is declared unreliable.
@@ -129,14 +129,7 @@ impl BlockTridiagonalLu {
                 reason: "use a dense factorisation",
             });
         };
-        let min = if cyclic { 3 } else { 1 };
-        if blocks < min {
-            return Err(Error::DimensionMismatch {
-                what: "block rows of a block-tridiagonal matrix",
-                expected: min,
-                found: blocks,
-            });
-        }
+        check_block_rows(blocks, cyclic)?;
         let inner = match block {
             1 => Inner::B1(Core::new(blocks, cyclic)),
             2 => Inner::B2(Core::new(blocks, cyclic)),
@@ -161,6 +154,21 @@ impl BlockTridiagonalLu {
             interleaved: InterleavedSolve::default(),
             block_too: false,
         })
+    }
+
+    /// Resizes the factors to `blocks` block rows of the same block size and
+    /// topology, reusing the buffers (no allocation when `blocks` is at most
+    /// the largest size they have held: the multirate step's windows).
+    pub(crate) fn set_blocks(&mut self, blocks: usize) -> Result<()> {
+        let cyclic = dispatch!(&self.inner, c => c.cyclic);
+        check_block_rows(blocks, cyclic)?;
+        self.condensed_active = false;
+        self.block_too = false;
+        dispatch!(&mut self.inner, c => c.set_blocks(blocks));
+        if let Some(c) = self.condensed.as_mut() {
+            c.set_blocks(blocks);
+        }
+        Ok(())
     }
 
     /// Allows (`true`, the default) or forbids the velocity condensation of
@@ -628,6 +636,21 @@ impl<const B: usize> Core<B> {
         B
     }
 
+    /// Resizes the buffers to `n` block rows (within their capacity: no
+    /// allocation when `n` is at most the size they were created with).
+    fn set_blocks(&mut self, n: usize) {
+        let m = if self.cyclic { n - 1 } else { n };
+        let z = [[0.0; B]; B];
+        self.n = n;
+        for v in [&mut self.pinv, &mut self.q, &mut self.w] {
+            v.resize(m, z);
+        }
+        if self.cyclic {
+            self.v.resize(m, z);
+            self.g.resize(m, z);
+        }
+    }
+
     /// Factors `shift·I − A`; `false` on a zero pivot, non-finite entries or
     /// excessive growth.
     fn factor(&mut self, shift: f64, a: &BlockTridiagonal) -> bool {
@@ -815,6 +838,48 @@ mod tests {
             }
         }
         a
+    }
+
+    /// Factors resized from a larger matrix (`set_blocks`, the multirate
+    /// step's windows) solve a smaller one bit for bit as fresh factors do,
+    /// through the block elimination and through the condensation of a
+    /// chain-pattern matrix.
+    #[test]
+    fn resized_factors_equal_fresh_ones() {
+        for (b, condense) in [(3, false), (2, false), (3, true)] {
+            let mut big_lu =
+                BlockTridiagonalLu::new(random(b, 12, false, 3).structure()).expect("structure");
+            big_lu.set_condensation(condense);
+            for (n, seed) in [(12, 3), (7, 4), (9, 5), (1, 6), (7, 7)] {
+                let mut a = random(b, n, false, seed);
+                if condense {
+                    // the chain pattern: x rows ẋ = v, z rows of v only
+                    let mut cj = ChainJacobian::new(b, n, false).expect("size");
+                    let mut st = seed;
+                    for r in cj.rows_mut() {
+                        r.x_v = 1.0;
+                        (r.v_x, r.v_v, r.v_xn, r.v_vn) = (-1.0, -2.0, 0.3, lcg(&mut st));
+                        (r.v_xp, r.v_vp, r.v_z, r.z_v, r.z_z) =
+                            (0.2, lcg(&mut st), 0.5, lcg(&mut st), -3.0);
+                    }
+                    cj.write_blocks(&mut a).expect("structure");
+                }
+                big_lu.set_blocks(n).expect("size");
+                big_lu.factor_shifted(4.0, &a).expect("regular");
+                assert_eq!(big_lu.is_condensed(), condense);
+                let mut fresh = BlockTridiagonalLu::new(a.structure()).expect("structure");
+                fresh.set_condensation(condense);
+                fresh.factor_shifted(4.0, &a).expect("regular");
+                let mut st = seed + 100;
+                let rhs: Vec<f64> = (0..a.dim()).map(|_| lcg(&mut st)).collect();
+                let (mut x, mut y) = (rhs.clone(), rhs);
+                big_lu.solve(&mut x).expect("length");
+                fresh.solve(&mut y).expect("length");
+                assert_eq!(x, y, "b {b} n {n} condensed {condense}");
+            }
+        }
+        let mut lu = BlockTridiagonalLu::new(random(3, 5, true, 1).structure()).expect("cyclic");
+        assert!(lu.set_blocks(2).is_err());
     }
 
     fn check(b: usize, n: usize, cyclic: bool, shift: f64) {

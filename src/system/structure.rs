@@ -97,19 +97,26 @@ pub struct BlockTridiagonal {
     lower: Vec<f64>,
 }
 
+/// At least 1 block row, 3 for a cyclic matrix (with two blocks the corners
+/// would coincide with the off-diagonal blocks).
+pub(crate) fn check_block_rows(blocks: usize, cyclic: bool) -> Result<()> {
+    let min = if cyclic { 3 } else { 1 };
+    if blocks < min {
+        return Err(Error::DimensionMismatch {
+            what: "block rows of a block-tridiagonal matrix",
+            expected: min,
+            found: blocks,
+        });
+    }
+    Ok(())
+}
+
 impl BlockTridiagonal {
     /// Zero matrix of `blocks` block rows of `block × block` blocks; a cyclic
     /// one needs `blocks ≥ 3` (with two blocks the corners would coincide with
     /// the off-diagonal blocks).
     pub fn new(block: usize, blocks: usize, cyclic: bool) -> Result<Self> {
-        let min = if cyclic { 3 } else { 1 };
-        if blocks < min {
-            return Err(Error::DimensionMismatch {
-                what: "block rows of a block-tridiagonal matrix",
-                expected: min,
-                found: blocks,
-            });
-        }
+        check_block_rows(blocks, cyclic)?;
         if block == 0 {
             return Err(Error::DimensionMismatch {
                 what: "block size of a block-tridiagonal matrix",
@@ -133,6 +140,32 @@ impl BlockTridiagonal {
             upper: vec![0.0; len],
             lower: vec![0.0; len],
         })
+    }
+
+    /// Resizes to `blocks` block rows of the same block size and topology,
+    /// reusing the buffers (no allocation when `blocks` is at most the
+    /// largest size they have held); the entries are to be overwritten.
+    pub(crate) fn set_blocks(&mut self, blocks: usize) -> Result<()> {
+        let min = if self.cyclic { 3 } else { 1 };
+        if blocks < min {
+            return Err(Error::DimensionMismatch {
+                what: "block rows of a block-tridiagonal matrix",
+                expected: min,
+                found: blocks,
+            });
+        }
+        let len = (self.b * self.b)
+            .checked_mul(blocks)
+            .ok_or(Error::DimensionMismatch {
+                what: "entries of a block-tridiagonal matrix",
+                expected: usize::MAX,
+                found: usize::MAX,
+            })?;
+        self.n = blocks;
+        for v in [&mut self.diag, &mut self.upper, &mut self.lower] {
+            v.resize(len, 0.0);
+        }
+        Ok(())
     }
 
     /// A zero matrix of the given structure; `None` for
@@ -456,6 +489,22 @@ impl ChainJacobian {
     /// Sets every entry to zero.
     pub fn fill_zero(&mut self) {
         self.rows.fill(ChainRow::default());
+    }
+
+    /// Resizes to `bodies` bodies of the same states and topology (entries
+    /// of kept bodies unchanged, new ones zero), reusing the buffer: no
+    /// allocation when `bodies` is at most the largest size it has held.
+    pub(crate) fn set_bodies(&mut self, bodies: usize) -> Result<()> {
+        let min = if self.cyclic { 3 } else { 1 };
+        if bodies < min {
+            return Err(Error::DimensionMismatch {
+                what: "bodies of a chain Jacobian",
+                expected: min,
+                found: bodies,
+            });
+        }
+        self.rows.resize(bodies, ChainRow::default());
+        Ok(())
     }
 
     /// Writes the matrix into the block store `out` of the same structure
