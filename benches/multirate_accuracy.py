@@ -2,9 +2,9 @@
 """Work-precision of a steady-state statistic of B30 over [0, T] (issue 16,
 docs/performance.md "A converged accuracy measure over [0, 200]"): the mean
 power dissipated per contact over [TW, T] (and the RMS blade velocity), by
-examples/b30_statistic, for the library's RODAS4 and the multirate prototype
-at a ladder of rtols, N = 30, 300, 3000, in one run; CPU time of each child
-(os.wait4 rusage).
+examples/b30_statistic, for the library's RODAS4 and the library's multirate
+RODAS4 (MultirateRodas4) at a ladder of rtols, N = 30, 300, 3000, in one run;
+CPU time of each child (os.wait4 rusage), run under `nice -n NICE` (default 10).
 
     python3 benches/multirate_accuracy.py [T] [TW]
 
@@ -31,6 +31,7 @@ REF_RTOL_N = {int(k): v for k, v in (e.split(":") for e in os.environ.get("REF_R
 SUB = os.environ.get("SUB", "5")
 SUB_N = {int(k): v for k, v in (e.split(":") for e in os.environ.get("SUB_N", "").split())}
 RAW = os.environ.get("RAW", "/tmp/multirate_accuracy.json")
+NICE = os.environ.get("NICE", "10")
 # WAIT_REFS=1: the ladder first, then wait for the references of another invocation
 WAIT_REFS = bool(os.environ.get("WAIT_REFS"))
 DEFAULT = ("30:rodas4:1e-4,1e-5,1e-6,1e-7,1e-8 30:multirate:1e-4,1e-5,1e-6,1e-7 "
@@ -47,7 +48,7 @@ def load():
     return open("/proc/loadavg").read().split()[:3]
 
 def run_timed(integ, rtol, n, *extra):
-    cmd = ["nice", "-n", "10", STAT, "--integrator", integ, "--n", str(n), "--t-end", f"{T:g}",
+    cmd = ["nice", "-n", NICE, STAT, "--integrator", integ, "--n", str(n), "--t-end", f"{T:g}",
            "--window", f"{TW:g}", "--dt", DT, "--rtol", rtol, "--atol", f"{1e-3 * float(rtol):g}", *extra]
     p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL)
     out = p.stdout.read()
