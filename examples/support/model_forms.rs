@@ -38,7 +38,7 @@
 use std::f64::consts::TAU;
 
 use stickslip::analysis::chaos::{largest_lyapunov, LyapunovOptions};
-use stickslip::analysis::dissipation::dissipation;
+use stickslip::analysis::dissipation::{dissipation, Dissipation};
 use stickslip::analysis::sliding::{stick_slip_phases, Phase, StickCriterion};
 use stickslip::analysis::steady::{steady_state, SteadyOptions, SteadyState};
 use stickslip::excitation::{Excitation, Harmonic, RampedHalfSine};
@@ -441,6 +441,53 @@ fn uniform_directions(
     vec![x, v]
 }
 
+/// The window's dissipation as `len.record_periods` calls of one period each
+/// (energies add up, `analysis::dissipation`), started from the states of one
+/// run over the window at the period starts: for windows whose kept dense
+/// output exceeds the output limit.
+fn dissipation_by_period<S: FrictionSystem, I: Integrator<S>>(
+    sys: &S,
+    integ: &mut I,
+    y2: &[f64],
+    t2: f64,
+    period: f64,
+    len: &Lengths,
+) -> Result<Dissipation> {
+    let k = len.record_periods;
+    let starts: Vec<f64> = (0..k).map(|p| t2 + p as f64 * period).collect();
+    let run = solve(
+        sys,
+        integ,
+        y2,
+        (t2, t2 + k as f64 * period),
+        &SolveOptions::new(Output::Grid(starts)),
+    )?;
+    let mut total: Option<Dissipation> = None;
+    for (t, y) in run.iter() {
+        let d = dissipation(sys, integ, y, t, period, len.samples_per_period)?;
+        total = Some(match total {
+            None => d,
+            Some(mut a) => {
+                a.duration += d.duration;
+                for (e, x) in a.energy.iter_mut().zip(&d.energy) {
+                    *e += x;
+                }
+                for (e, x) in a.switch_energy.iter_mut().zip(&d.switch_energy) {
+                    *e += x;
+                }
+                for (m, x) in a.min_rate.iter_mut().zip(&d.min_rate) {
+                    *m = m.min(*x);
+                }
+                a.input_work += d.input_work;
+                a.viscous += d.viscous;
+                a.stored_change += d.stored_change;
+                a
+            }
+        });
+    }
+    total.ok_or_else(|| "no recorded period".into())
+}
+
 /// The study's run-in from rest: the transient to `t1` (between two pulse
 /// edges, examples/support/disk.rs), then the stroboscopic steady-state test
 /// (tolerance 1e-4, 2 to `len.steady_periods` periods); returns its result,
@@ -488,7 +535,14 @@ fn measure<S: FrictionSystem, I: Integrator<S>>(
     let (t2, y2) = (ss.t, ss.y.clone());
     let window = len.record_periods as f64 * period;
     let n = len.record_periods * len.samples_per_period;
-    let diss = dissipation(sys, integ, &y2, t2, window, n + n % 2)?;
+    let diss = match dissipation(sys, integ, &y2, t2, window, n + n % 2) {
+        // the window's kept dense output over the output limit (form (iv) at
+        // resonance: 1.3e8 values for 3 periods): one period per call
+        Err(stickslip::Error::TooLarge { .. }) => {
+            dissipation_by_period(sys, integ, &y2, t2, period, len)?
+        }
+        r => r?,
+    };
     let grid: Vec<f64> = (0..=n)
         .map(|k| (t2 + window * k as f64 / n as f64).min(t2 + window))
         .collect();
