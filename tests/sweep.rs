@@ -651,13 +651,18 @@ fn the_fig13_frequency_sweep_gives_the_numbers_of_the_code_before_the_sweep_modu
             p.mistuned[0],
             p.mistuned[17],
         ];
-        // To the integration tolerance, not bit for bit: the running wave now
-        // takes the blades' phases by angle addition (B30 performance work),
-        // which changes the forcing in the last bits, and the adaptive steps
-        // carry that to the tolerance level of the run.
+        // Not bit for bit: the running wave now takes the blades' phases by
+        // angle addition (B30 performance work), which changes the forcing in
+        // the last bits, and the adaptive steps carry that to the tolerance
+        // level of the run (1e-4 relative was enough for that). The constants
+        // were also computed with Simpson's rule on the sample grid, before
+        // issue 15's second energy audit replaced it by Gauss pieces split at
+        // the pulse edges and the steps: at these smoke settings that moves
+        // a contact's energy by up to 2.0e-3 of it (contact 17 at ω/Ω = 0.5,
+        // 0.026908 → 0.026854), the old rule's error, hence 3e-3.
         for (a, b) in got.iter().zip(v) {
             assert!(
-                (a - b).abs() <= 1e-4 * b.abs(),
+                (a - b).abs() <= 3e-3 * b.abs(),
                 "ω/Ω = {ratio}: {got:?} vs {v:?}"
             );
         }
