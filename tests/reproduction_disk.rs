@@ -9,7 +9,10 @@
 //!   case (d) they stick for part of the period;
 //! * sec. 4.2: the 2-ND wave dissipates more than the 1-ND wave (cases (a), (b));
 //! * Fig. 13: the power depends on the contact position — here only once the
-//!   cyclic symmetry is broken by mistuning (the tuned disk from rest keeps it).
+//!   cyclic symmetry is broken by mistuning (the tuned disk from rest keeps it);
+//! * and for the model forms (`examples/support/model_forms.rs`): the pulses'
+//!   superharmonic peak, the Jenkins contacts' localisation, and Fig. 13's
+//!   maximum at resonance with form (iv), stiff LuGre in series.
 
 // the examples' support code (it allows its own dead code)
 #[path = "../examples/support/mod.rs"]
@@ -227,4 +230,47 @@ fn second_harmonic_carries_the_superharmonic_peak() {
         sine[3],
         sine[0]
     );
+}
+
+/// Fig. 13 with model form (iv), the spring in series with stiff LuGre
+/// (`presets::series_lugre_ring`): most energy is dissipated at resonance, for
+/// the 1-ND and the 2-ND wave. A short transient (40 time units, 0.4 of the
+/// blade's decay time `1/D`): the resonant power is still growing there
+/// (after 40 time units 9.4 times the power at ratio 0.8 for 1 ND, 4.0 times
+/// for 2 ND), so the bounds, 5 and 2.5, lie far below the ratios of the
+/// sweep's steady powers (docs/reproduction.md: 1.3149 against 0.0421 for
+/// 1 ND, 31; 1.4235 against 0.0821 for 2 ND, 17).
+#[test]
+fn series_stiff_lugre_dissipates_most_at_resonance() {
+    let len = Lengths {
+        transient: 40.0,
+        steady_periods: 1,
+        record_periods: 1,
+        samples_per_period: 100,
+        lyapunov_periods: 0,
+        lyapunov_transient: 0,
+    };
+    let p: Vec<(usize, f64, f64)> = [(1, 1.0), (1, 0.8), (2, 1.0), (2, 0.8)]
+        .par_iter()
+        .map(|&(nd, r)| {
+            let m = model_forms::run(Job::new(Form::Series, Forcing::Pulses, nd, r), &len)
+                .expect("form (iv) run");
+            // (no passivity check: LuGre's dissipation rate dips below zero in a
+            // band of bristle states, tests/series_lugre.rs)
+            let p = m.power_mean();
+            assert!(
+                p.is_finite() && p > 0.0,
+                "{nd} ND ratio {r}: mean power {p}"
+            );
+            (nd, r, p)
+        })
+        .collect();
+    for (nd, bound) in [(1, 5.0), (2, 2.5)] {
+        let get = |r: f64| p.iter().find(|x| x.0 == nd && x.1 == r).expect("point").2;
+        let (res, off) = (get(1.0), get(0.8));
+        assert!(
+            res > bound * off,
+            "{nd} ND: power at resonance {res} not ≫ power at ratio 0.8: {off}"
+        );
+    }
 }
