@@ -256,7 +256,7 @@ impl<L: FrictionLaw> Kernel<'_, L> {
             let (a, b) = self.ends(j);
             let p = law.partials(&self.contact(j, y));
             let (n, k) = (self.loads[j], self.coupling[j]);
-            chain_contact_rows(rows, (a, b), n, k, &p, s == 3);
+            chain_contact_rows(rows, (Some(a), Some(b)), n, k, &p, s == 3);
         }
     }
 
@@ -323,7 +323,7 @@ impl<L: FrictionLaw> Kernel<'_, L> {
                 }
             }
             // the chain form (as in `jacobian_chain`)
-            chain_contact_rows(rows, (a, b), n, k, &p, s == 3);
+            chain_contact_rows(rows, (Some(a), Some(b)), n, k, &p, s == 3);
         }
     }
 
@@ -439,39 +439,8 @@ impl<L: FrictionLaw> Kernel<'_, L> {
             let st = ContactState::sliding(y[s * lb + 1] - y[s * la + 1]).with_z(z);
             let p = self.laws[j].partials(&st);
             let (n, k) = (self.loads[j], self.coupling[j]);
-            let (a_in, b_in) = (la >= 1, lb <= m);
-            if a_in {
-                let ra = &mut rows[la - 1];
-                ra.v_v += -(n * p.df_dv);
-                ra.v_x += -k;
-                if b_in {
-                    ra.v_vn += n * p.df_dv;
-                    ra.v_xn += k;
-                }
-                if s == 3 {
-                    ra.v_z += n * p.df_dz;
-                }
-            }
-            if b_in {
-                let rb = &mut rows[lb - 1];
-                rb.v_v += -(n * p.df_dv);
-                rb.v_x += -k;
-                if a_in {
-                    rb.v_vp += n * p.df_dv;
-                    rb.v_xp += k;
-                    if s == 3 {
-                        rb.v_zp += -(n * p.df_dz);
-                    }
-                }
-            }
-            if s == 3 && a_in {
-                let ra = &mut rows[la - 1];
-                if b_in {
-                    ra.z_vn += p.dzdot_dv;
-                }
-                ra.z_v += -p.dzdot_dv;
-                ra.z_z += p.dzdot_dz;
-            }
+            let ends = ((la >= 1).then(|| la - 1), (lb <= m).then(|| lb - 1));
+            chain_contact_rows(rows, ends, n, k, &p, s == 3);
         }
     }
 
@@ -1226,38 +1195,53 @@ impl<L: FrictionLaw, E: Excitation> Chain<L, E> {
 /// Adds contact `(a, b)`'s entries (normal load `n`, coupling `k`, law
 /// partials `p`; bristle state `z_j` in body `a` when `bristle`) to the chain
 /// rows: row `v_a` sees body `b` as its next body, row `v_b` sees `a` as its
-/// previous one. Shared by the kernel's `jacobian_chain` and its fused
-/// step start, so both add the same entries in the same order (same bits).
-#[inline]
+/// previous one. An end that is `None` lies outside the rows (a window's
+/// halo body, `jacobian_window`): its row is not written, nor the other
+/// row's column for it. Shared by the kernel's `jacobian_chain`, its fused
+/// step start and the window Jacobian, so all add the same entries in the
+/// same order (same bits).
+#[inline(always)]
 fn chain_contact_rows(
     rows: &mut [super::ChainRow],
-    (a, b): (usize, usize),
+    (a, b): (Option<usize>, Option<usize>),
     n: f64,
     k: f64,
     p: &crate::friction::Partials,
     bristle: bool,
 ) {
     // row v_a: body b is the next body of a, z_j its own
-    let sign = 1.0;
-    let ra = &mut rows[a];
-    ra.v_vn += sign * n * p.df_dv;
-    ra.v_v += -(sign * n * p.df_dv);
-    ra.v_xn += sign * k;
-    ra.v_x += -(sign * k);
-    if bristle {
-        ra.v_z += sign * n * p.df_dz;
+    if let Some(a) = a {
+        let sign = 1.0;
+        let ra = &mut rows[a];
+        if b.is_some() {
+            ra.v_vn += sign * n * p.df_dv;
+            ra.v_xn += sign * k;
+        }
+        ra.v_v += -(sign * n * p.df_dv);
+        ra.v_x += -(sign * k);
+        if bristle {
+            ra.v_z += sign * n * p.df_dz;
+        }
     }
     // row v_b: body a is the previous body of b, z_j of body a
-    let sign = -1.0;
-    let rb = &mut rows[b];
-    rb.v_v += sign * n * p.df_dv;
-    rb.v_vp += -(sign * n * p.df_dv);
-    rb.v_x += sign * k;
-    rb.v_xp += -(sign * k);
-    if bristle {
-        rb.v_zp += sign * n * p.df_dz;
+    if let Some(b) = b {
+        let sign = -1.0;
+        let rb = &mut rows[b];
+        rb.v_v += sign * n * p.df_dv;
+        rb.v_x += sign * k;
+        if a.is_some() {
+            rb.v_vp += -(sign * n * p.df_dv);
+            rb.v_xp += -(sign * k);
+            if bristle {
+                rb.v_zp += sign * n * p.df_dz;
+            }
+        }
+    }
+    if let (Some(a), true) = (a, bristle) {
         let ra = &mut rows[a];
-        ra.z_vn += p.dzdot_dv;
+        if b.is_some() {
+            ra.z_vn += p.dzdot_dv;
+        }
         ra.z_v += -p.dzdot_dv;
         ra.z_z += p.dzdot_dz;
     }
