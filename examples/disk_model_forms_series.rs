@@ -11,7 +11,7 @@
 //! Writes (`--out DIR`, default `target/figures/`)
 //! `disk_model_forms_series_cases.csv` (cases) or
 //! `disk_model_forms_series_sweep.csv` (`--sweep`): the columns of
-//! `model_forms::HEADER` (`form` = 3; `lyapunov` NaN: not estimated)
+//! `model_forms::HEADER` (`form` = 3; `lyapunov` NaN unless `--lyapunov`)
 //! followed by `node_mass`, `transient`, `record_periods`.
 //!
 //! ```text
@@ -20,6 +20,7 @@
 //! cargo run --release --example disk_model_forms_series -- --out docs/figures --runs 1d,1a,2d,2c,2b,2a
 //! cargo run --release --example disk_model_forms_series -- --out docs/figures --nd 1 --cases b,c,d --node-mass 1e-4
 //! cargo run --release --example disk_model_forms_series -- --out docs/figures --nd 1 --sweep 0.45:0.65:0.05
+//! cargo run --release --example disk_model_forms_series -- --out docs/figures --runs 1c,1b,1d --lyapunov
 //! cargo run --release --example disk_model_forms_series -- --quick   # 1-ND (b)–(d), shorter runs
 //! ```
 //!
@@ -30,7 +31,10 @@
 //! output CSV (same ND, ratio, node mass, transient and recorded periods) are
 //! kept and their runs skipped; the CSV (old rows and new, sorted by node
 //! mass, ND, ratio) is rewritten after every finished run, so an interrupted
-//! run keeps what finished. Runs on `--threads` (1 or 2, default 2) threads
+//! run keeps what finished. With `--lyapunov` (cases only) λ₁ is estimated
+//! as in `disk_model_forms` (30 periods after 5 of alignment, the shift of
+//! blades and nodes projected out), and a row of the same key without λ₁ is
+//! run again and replaced. Runs on `--threads` (1 or 2, default 2) threads
 //! taking the queue in order. Progress on stderr. The Jacobian is
 //! block-cyclic-tridiagonal (cells of a blade and its node, blocks of 5), so
 //! each Rodas step is `O(N)`.
@@ -58,6 +62,7 @@ struct Selection {
     sweep: Option<Vec<f64>>,
     runs: Option<Vec<(usize, f64)>>,
     threads: Option<usize>,
+    lyapunov: bool,
 }
 
 impl Selection {
@@ -67,6 +72,7 @@ impl Selection {
             || self.node_mass.is_some()
             || self.sweep.is_some()
             || self.runs.is_some()
+            || self.lyapunov
     }
 }
 
@@ -76,7 +82,8 @@ const USAGE: &str = "selection (any of them: only these runs):\n  \
     --node-mass M      node mass in blade masses (default 1e-3)\n  \
     --sweep R0:R1:STEP or LIST   Fig. 13 sweep ratios (sweep lengths, own CSV)\n  \
     --runs LIST        cases in this order, ND and letter, e.g. 1d,1a,2d,2c\n  \
-    --threads N        1 or 2 worker threads (default 2)";
+    --threads N        1 or 2 worker threads (default 2)\n  \
+    --lyapunov         estimate λ₁ too (cases only; 30 periods after 5, twice the state)";
 
 /// `0.45:0.65:0.05` (both ends included) or `0.5,0.55`; rounded to 10⁻⁶.
 fn parse_ratios(s: &str) -> support::Result<Vec<f64>> {
@@ -178,6 +185,7 @@ fn split_args(args: Vec<String>) -> support::Result<(Selection, Vec<String>)> {
                     o => return Err(format!("--threads: 1 or 2, not `{o}`").into()),
                 });
             }
+            "--lyapunov" => sel.lyapunov = true,
             "-h" | "--help" => {
                 rest.push(a);
                 println!("{USAGE}\n");
@@ -187,6 +195,9 @@ fn split_args(args: Vec<String>) -> support::Result<(Selection, Vec<String>)> {
     }
     if sel.sweep.is_some() && sel.cases.is_some() {
         return Err("--sweep and --cases exclude each other".into());
+    }
+    if sel.sweep.is_some() && sel.lyapunov {
+        return Err("--lyapunov: cases only, not with --sweep".into());
     }
     if sel.runs.is_some() && (sel.sweep.is_some() || sel.cases.is_some() || sel.nd.is_some()) {
         return Err("--runs excludes --nd, --cases and --sweep".into());
@@ -253,17 +264,18 @@ fn run() -> support::Result<()> {
             steady_periods: 2,
             record_periods: 2,
             samples_per_period: 200,
-            lyapunov_periods: 0,
-            lyapunov_transient: 0,
+            lyapunov_periods: if sel.lyapunov { 10 } else { 0 },
+            lyapunov_transient: if sel.lyapunov { 2 } else { 0 },
         }
     } else {
+        // λ₁ over the lengths of examples/disk_model_forms.rs
         Lengths {
             transient: 600.0,
             steady_periods: 8,
             record_periods: 3,
             samples_per_period: 400,
-            lyapunov_periods: 0,
-            lyapunov_transient: 0,
+            lyapunov_periods: if sel.lyapunov { 30 } else { 0 },
+            lyapunov_transient: if sel.lyapunov { 5 } else { 0 },
         }
     };
     let mut jobs = Vec::new();
@@ -290,6 +302,7 @@ fn run() -> support::Result<()> {
         for (nd, r) in pairs {
             jobs.push(Job {
                 node_mass: mass,
+                lyapunov: sel.lyapunov,
                 ..Job::new(Form::Series, Forcing::Pulses, nd, r)
             });
         }
@@ -342,10 +355,10 @@ fn run() -> support::Result<()> {
         r
     };
     let total = jobs.len();
-    jobs.retain(|j| {
-        let k = key(&job_row(j));
-        !old.iter().any(|r| key(r) == k)
-    });
+    // a row without λ₁ is redone (and replaced) when λ₁ is asked for
+    let lyap = col("lyapunov");
+    let has = |r: &[f64], j: &Job| key(r) == key(&job_row(j)) && !(j.lyapunov && r[lyap].is_nan());
+    jobs.retain(|j| !old.iter().any(|r| has(r, j)));
     let threads = sel.threads.unwrap_or(2).min(jobs.len()).max(1);
     eprintln!(
         "form (iv): {} of {total} runs to do ({} already in {file}) on {threads} thread(s), in this order:",
@@ -365,12 +378,22 @@ fn run() -> support::Result<()> {
     let done: Mutex<Vec<Option<Measured>>> = Mutex::new(vec![None; jobs.len()]);
     let failed: Mutex<Option<String>> = Mutex::new(None);
     let write = |runs: &[Option<Measured>]| -> support::Result<()> {
-        let mut rows: Vec<Vec<f64>> = old.clone();
-        rows.extend(runs.iter().flatten().map(|m| {
-            let mut r = m.row();
-            r.extend([m.job.node_mass, len.transient, len.record_periods as f64]);
-            r
-        }));
+        let new: Vec<Vec<f64>> = runs
+            .iter()
+            .flatten()
+            .map(|m| {
+                let mut r = m.row();
+                r.extend([m.job.node_mass, len.transient, len.record_periods as f64]);
+                r
+            })
+            .collect();
+        // an old row is replaced by a finished run of the same key
+        let mut rows: Vec<Vec<f64>> = old
+            .iter()
+            .filter(|o| !new.iter().any(|r| key(r) == key(o)))
+            .cloned()
+            .collect();
+        rows.extend(new);
         // node mass descending, then ND, then ratio
         let (m, n, r) = (col("node_mass"), col("nd"), col("ratio"));
         rows.sort_by(|a, b| {
@@ -499,5 +522,9 @@ mod tests {
         assert_eq!(sel.runs, Some(vec![(1, 0.49), (2, 1.0)]));
         assert!(split_args(vec!["--runs".into(), "3a".into()]).is_err());
         assert!(split_args(vec!["--runs".into(), "1e".into()]).is_err());
+        let (sel, _) = split_args(vec!["--runs".into(), "1c".into(), "--lyapunov".into()]).unwrap();
+        assert!(sel.lyapunov && sel.any());
+        let sweep = vec!["--sweep".into(), "0.5".into(), "--lyapunov".into()];
+        assert!(split_args(sweep).is_err());
     }
 }

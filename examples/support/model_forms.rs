@@ -371,20 +371,27 @@ fn run_with<E: Excitation + Clone>(job: Job, len: &Lengths, wave: E) -> Result<M
             // examples/support/disk.rs
             let u = Uniform {
                 weights: vec![1.0; l.dim()],
-                directions: uniform_directions(l.dim(), |i| l.position(i), |i| l.velocity(i)),
+                directions: uniform_directions(
+                    l.dim(),
+                    BLADES,
+                    |i| l.position(i),
+                    |i| l.velocity(i),
+                ),
             };
             measure(&d, &mut dopri()?, job, len, false, &u)
         }
         Form::Series => {
-            if job.lyapunov {
-                return Err(
-                    "form (iv): λ₁ is not estimated (the cost of the implicit runs)".into(),
-                );
-            }
             let d = presets::series_lugre_ring(wave, job.node_mass)?;
+            // the blades and the nodes shifted together (dofs 2i and 2i + 1):
+            // invariant up to O(m_n), see `Uniform`
             let u = Uniform {
                 weights: vec![1.0; d.dim()],
-                directions: Vec::new(),
+                directions: uniform_directions(
+                    d.dim(),
+                    2 * BLADES,
+                    |i| d.position_index(i),
+                    |i| d.velocity_index(i),
+                ),
             };
             let mut rodas = Rodas5p::new(Tolerances::new(1e-7, 1e-9)?);
             measure(&d, &mut rodas, job, len, false, &u)
@@ -404,6 +411,7 @@ fn run_with<E: Excitation + Clone>(job: Job, len: &Lengths, wave: E) -> Result<M
             let u = Uniform {
                 directions: uniform_directions(
                     d.dim(),
+                    BLADES,
                     |i| d.position_index(i),
                     |i| d.velocity_index(i),
                 ),
@@ -421,20 +429,25 @@ fn run_with<E: Excitation + Clone>(job: Job, len: &Lengths, wave: E) -> Result<M
 /// projected out so that λ₁ measures the contact dynamics
 /// (`LyapunovOptions::project_out`). A relative slider position `s` or bristle
 /// deflection `z` does not change under a uniform shift, so the directions
-/// have only the blades' `x` and `ẋ`.
+/// have only the blades' `x` and `ẋ`. In form (iv) the nodes (mass `m_n`,
+/// no grounding spring) move with the blades: with `P = Σ (q_i + m_n s_i)` the
+/// sum of the equations gives `P″ + 2DP′ + P = Σ F_i + m_n Σ (2D s_i′ + s_i)`,
+/// so the shift of blades and nodes together is the `−D` mode up to `O(m_n)`.
 struct Uniform {
     weights: Vec<f64>,
     directions: Vec<Vec<f64>>,
 }
 
+/// The shift and the uniform velocity of the first `bodies` degrees of freedom.
 fn uniform_directions(
     dim: usize,
+    bodies: usize,
     pos: impl Fn(usize) -> usize,
     vel: impl Fn(usize) -> usize,
 ) -> Vec<Vec<f64>> {
     let mut x = vec![0.0; dim];
     let mut v = vec![0.0; dim];
-    for i in 0..BLADES {
+    for i in 0..bodies {
         x[pos(i)] = 1.0;
         v[vel(i)] = 1.0;
     }
