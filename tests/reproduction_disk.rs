@@ -12,7 +12,8 @@
 //!   cyclic symmetry is broken by mistuning (the tuned disk from rest keeps it);
 //! * and for the model forms (`examples/support/model_forms.rs`): the pulses'
 //!   superharmonic peak, the Jenkins contacts' localisation, and Fig. 13's
-//!   maximum at resonance with form (iv), stiff LuGre in series.
+//!   maximum at resonance and localisation in case (b) with form (iv),
+//!   stiff LuGre in series.
 
 // the examples' support code (it allows its own dead code)
 #[path = "../examples/support/mod.rs"]
@@ -273,4 +274,38 @@ fn series_stiff_lugre_dissipates_most_at_resonance() {
             "{nd} ND: power at resonance {res} not ≫ power at ratio 0.8: {off}"
         );
     }
+}
+
+/// Sec. 4.1 (b) with model form (iv): like the Jenkins contacts, the stiff
+/// series LuGre contacts of the *tuned* disk from rest leave the running
+/// wave's cyclic symmetry (different contact cycles, uneven activity) and
+/// stick for most of the period; the soft preset LuGre contacts keep one
+/// shared cycle (`power_depends_on_the_contact_once_symmetry_is_broken`).
+/// After 150 time units: 30 cycles, contact powers 8.7·10⁻⁶ … 0.082 and stick 84–100 % measured, against the bounds
+/// below; the study's run (transient 600): 30 cycles, 0.0070 … 0.0678, stick
+/// 93–99 %.
+#[test]
+fn series_stiff_lugre_contacts_localise_in_case_b() {
+    let len = Lengths {
+        transient: 150.0,
+        steady_periods: 1,
+        record_periods: 1,
+        samples_per_period: 100,
+        lyapunov_periods: 0,
+        lyapunov_transient: 0,
+    };
+    let m = model_forms::run(Job::new(Form::Series, Forcing::Pulses, 1, 0.78), &len)
+        .expect("form (iv) disk");
+    assert!(m.cycles > 1, "one shared cycle");
+    assert!(
+        m.power_max() > 3.0 * m.power_min(),
+        "activity even: [{}, {}]",
+        m.power_min(),
+        m.power_max()
+    );
+    let (lo, _) = m.stick_range();
+    assert!(
+        lo > 0.5,
+        "form (iv) contacts stick for most of the period: {lo}"
+    );
 }
