@@ -170,6 +170,12 @@ fn subharmonic_peak_is_the_pulses_superharmonic() {
 fn jenkins_contacts_localise_in_case_b() {
     let m = model_forms::run(Job::new(Form::Jenkins, Forcing::Pulses, 1, 0.78), &short())
         .expect("Jenkins disk");
+    assert_localised(&m, 0.3);
+}
+
+/// The contacts of `m` are in more than one cycle, their mean powers spread
+/// by more than 3×, and every one sticks for more than `min_stick` of the period.
+fn assert_localised(m: &model_forms::Measured, min_stick: f64) {
     assert!(m.cycles > 1, "one shared cycle");
     assert!(
         m.power_max() > 3.0 * m.power_min(),
@@ -178,10 +184,7 @@ fn jenkins_contacts_localise_in_case_b() {
         m.power_max()
     );
     let (lo, _) = m.stick_range();
-    assert!(
-        lo > 0.3,
-        "Jenkins contacts stick for part of the period: {lo}"
-    );
+    assert!(lo > min_stick, "least stick fraction {lo} ≤ {min_stick}");
 }
 
 /// Sec. 4.2, case (b): the 2-ND wave dissipates more than the 1-ND wave also
@@ -296,16 +299,5 @@ fn series_stiff_lugre_contacts_localise_in_case_b() {
     };
     let m = model_forms::run(Job::new(Form::Series, Forcing::Pulses, 1, 0.78), &len)
         .expect("form (iv) disk");
-    assert!(m.cycles > 1, "one shared cycle");
-    assert!(
-        m.power_max() > 3.0 * m.power_min(),
-        "activity even: [{}, {}]",
-        m.power_min(),
-        m.power_max()
-    );
-    let (lo, _) = m.stick_range();
-    assert!(
-        lo > 0.5,
-        "form (iv) contacts stick for most of the period: {lo}"
-    );
+    assert_localised(&m, 0.5);
 }
