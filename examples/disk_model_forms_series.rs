@@ -83,7 +83,7 @@ const USAGE: &str = "selection (any of them: only these runs):\n  \
     --sweep R0:R1:STEP or LIST   Fig. 13 sweep ratios (sweep lengths, own CSV)\n  \
     --runs LIST        cases in this order, ND and letter, e.g. 1d,1a,2d,2c\n  \
     --threads N        1 or 2 worker threads (default 2)\n  \
-    --lyapunov         estimate λ₁ too (cases only; 30 periods after 5, twice the state)";
+    --lyapunov         estimate λ₁ too (cases only; 30 periods after 5, a second trajectory)";
 
 /// `0.45:0.65:0.05` (both ends included) or `0.5,0.55`; rounded to 10⁻⁶.
 fn parse_ratios(s: &str) -> support::Result<Vec<f64>> {
