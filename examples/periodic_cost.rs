@@ -76,7 +76,9 @@ const USAGE: &str = "periodic_cost: monodromy vs plain period on a cyclic chain
   --profile MODE         one plain RODAS4 period and one monodromy with the
                          columns solved MODE = interleaved | one-at-a-time |
                          block-factors (for callgrind: functions
-                         profile_plain_period, profile_monodromy)
+                         profile_plain_period, profile_monodromy);
+                         with --kink-stepping the monodromy lands on the
+                         v_rel = 0 kinks
   --kinks [--kink-stepping]
                          LuGre: attribute the columns' retakes to the zero
                          crossings of the relative velocities (window 1e-3)
@@ -400,11 +402,15 @@ fn run_profile<L: FrictionLaw + Clone>(
     let y0 = warm_state(&chain, &mut Rodas4::new(tol), (t0, t, 60.0))?;
     let (sp, plain) = timed(|| profile_plain_period(&chain, tol, &y0, t0, t))?;
     let mut rv = Rodas4Variational::new(Rodas4::new(tol)).with_column_solve(how);
+    let kink_stepping = std::env::args().any(|a| a == "--kink-stepping");
+    if kink_stepping {
+        rv = rv.with_kink_stepping();
+    }
     let (sm, steps) = timed(|| profile_monodromy(&chain, &mut rv, &y0, t0, t))?;
     Ok(format!(
         "{{\"example\": \"periodic_cost\", \"mode\": \"profile\", \"column_solve\": \"{how:?}\", \
          \"blades\": {n}, \"plain_s\": {sp:.6}, \"plain_steps\": {plain}, \"monodromy_s\": {sm:.6}, \
-         \"monodromy_steps\": {steps}, \"column_retakes\": {}}}",
+         \"monodromy_steps\": {steps}, \"column_retakes\": {}, \"kink_stepping\": {kink_stepping}}}",
         rv.column_retakes()
     ))
 }
@@ -1251,7 +1257,7 @@ fn main() -> ExitCode {
                     return ExitCode::FAILURE;
                 }
             },
-            "--kink-stepping" => {} // read by run_kinks
+            "--kink-stepping" => {} // read by run_kinks and run_profile
             "--profile" => match args.next().as_deref() {
                 Some("interleaved") => profile = Some(ColumnSolve::Interleaved),
                 Some("one-at-a-time") => profile = Some(ColumnSolve::OneAtATime),
