@@ -12,8 +12,13 @@ Reference per N: the library's RODAS4 at REF_RTOL (default 1e-10, atol
 1e-3 rtol) sampled SUB = 5 times finer than DT for the energy balance;
 computed once and cached in REFDIR. LADDER: "N:integrator:rtol,...;..."
 entries separated by spaces (default below); atol = 1e-3 rtol throughout.
-ENSEMBLE: "N:perturb:rtol ..." extra library runs from a perturbed
-initial state (blade 0's displacement + perturb), members of an ensemble. Binary:
+ENSEMBLE: "N:perturb:rtol[:seed] ..." extra library runs from a perturbed
+initial state (blade 0's displacement + perturb; with a seed every blade's,
+`--perturb-all seed`), members of an ensemble. PERTURB_ALL="E:SEED" starts
+every run, the references included (cached under their own names), from
+the state with every blade's displacement perturbed (`--perturb E
+--perturb-all SEED`): the problem without the unstable cyclic symmetry of
+the start at rest (docs/performance.md). Binary:
 target/release/examples/b30_statistic (STAT env var overrides). RAW (default
 /tmp/multirate_accuracy.json) keeps every run (without the final states).
 """
@@ -42,14 +47,17 @@ for entry in os.environ.get("LADDER", DEFAULT).split():
     n, integ, rtols = entry.split(":")
     LADDER += [(int(n), integ, r) for r in rtols.split(",")]
 NS = sorted({n for n, _, _ in LADDER})
-ENSEMBLE = [tuple(e.split(":")) for e in os.environ.get("ENSEMBLE", "").split()]
+ENSEMBLE = [e.split(":") for e in os.environ.get("ENSEMBLE", "").split()]
+PERTURB_ALL = os.environ.get("PERTURB_ALL", "")
+START = ["--perturb", PERTURB_ALL.split(":")[0], "--perturb-all", PERTURB_ALL.split(":")[1]] if PERTURB_ALL else []
+START_TAG = f"_pa{PERTURB_ALL.replace(':', 's')}" if PERTURB_ALL else ""
 
 def load():
     return open("/proc/loadavg").read().split()[:3]
 
 def run_timed(integ, rtol, n, *extra):
     cmd = ["nice", "-n", NICE, STAT, "--integrator", integ, "--n", str(n), "--t-end", f"{T:g}",
-           "--window", f"{TW:g}", "--dt", DT, "--rtol", rtol, "--atol", f"{1e-3 * float(rtol):g}", *extra]
+           "--window", f"{TW:g}", "--dt", DT, "--rtol", rtol, "--atol", f"{1e-3 * float(rtol):g}", *START, *extra]
     p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL)
     out = p.stdout.read()
     _, status, ru = os.wait4(p.pid, 0)
@@ -60,7 +68,7 @@ def run_timed(integ, rtol, n, *extra):
 def reference(n):
     os.makedirs(REFDIR, exist_ok=True)
     rtol, sub = REF_RTOL_N.get(n, REF_RTOL), SUB_N.get(n, SUB)
-    path = os.path.join(REFDIR, f"ref_n{n}_t{T:g}_w{TW:g}_dt{DT}_r{rtol}_sub{sub}.json")
+    path = os.path.join(REFDIR, f"ref_n{n}_t{T:g}_w{TW:g}_dt{DT}_r{rtol}_sub{sub}{START_TAG}.json")
     while WAIT_REFS and not os.path.exists(path):
         import time
         time.sleep(10)  # computed by another invocation (REF_ONLY=1)
@@ -74,6 +82,8 @@ def reference(n):
         return json.load(f)
 
 def yerr(y, ref):
+    if y is None or ref is None:
+        return float("nan")  # a run without its final state (--no-state)
     scale = max(abs(v) for v in ref)
     return max(abs(a - b) for a, b in zip(y, ref)) / scale
 
@@ -83,10 +93,12 @@ if not WAIT_REFS:
 if os.environ.get("REF_ONLY"):
     raise SystemExit(0)
 ens = []
-for n, pert, rtol in ENSEMBLE:
-    n = int(n)
-    cpu, j = run_timed("rodas4", rtol, n, "--perturb", pert, "--no-state")
-    ens.append((n, f"{pert} (rtol {rtol})", j))
+for e in ENSEMBLE:
+    n, pert, rtol = int(e[0]), e[1], e[2]
+    seed = ["--perturb-all", e[3]] if len(e) > 3 else []
+    cpu, j = run_timed("rodas4", rtol, n, "--perturb", pert, *seed, "--no-state")
+    where = f", every blade, seed {e[3]}" if seed else ""
+    ens.append((n, f"{pert} (rtol {rtol}{where})", j))
     print(f"ensemble N = {n} perturb {pert}: {cpu:.1f} s, load {load()}", file=sys.stderr)
 rows = []
 for n, integ, rtol in LADDER:
@@ -100,14 +112,14 @@ with open(RAW, "w") as f:
                    ensemble=[dict(n=n, perturb=p, run=j) for n, p, j in ens],
                    rows=[dict(n=n, integrator=i, rtol=r, cpu=c,
                               run={k: v for k, v in j.items() if k != "y_final"},
-                              y_error=yerr(j["y_final"], refs[n]["y_final"]))
+                              y_error=yerr(j.get("y_final"), refs[n].get("y_final")))
                          for n, i, r, c, j in rows]), f)
 
 print("| N | reference | CPU s | P̄ (mean contact dissipation per contact) | s.e. of P̄, time batches | s.e. of P̄, ring blocks | v_rms | s.e. of v² | balance residual (dt grid) | P̄ on the finer grid (sub) | balance residual (fine grid) |")
 print("|---|---|---|---|---|---|---|---|---|---|---|")
 for n in NS:
     r = refs[n]
-    print(f"| {n} | rodas4 {r['rtol']:g} | {r['cpu']:.1f} | {r['p_mean']:.6e} | {r['p_sem']:.1e} ({r['p_sem'] / r['p_mean']:.1e} rel) | {r['p_sem_ring']:.1e} ({r['p_sem_ring'] / r['p_mean']:.1e} rel) | "
+    print(f"| {n} | rodas4 {r['rtol']:g} | {r.get('cpu', float('nan')):.1f} | {r['p_mean']:.6e} | {r['p_sem']:.1e} ({r['p_sem'] / r['p_mean']:.1e} rel) | {r['p_sem_ring']:.1e} ({r['p_sem_ring'] / r['p_mean']:.1e} rel) | "
           f"{r['v_rms']:.6e} | {r['v2_sem']:.1e} ({r['v2_sem'] / r['v2_mean']:.1e} rel) | {r['balance_residual']:.1e} | "
           f"{r.get('p_mean_fine', float('nan')):.6e} ({r['sub']}) | {r.get('balance_residual_fine', float('nan')):.1e} |")
 for n, p, j in ens:
@@ -125,5 +137,5 @@ for n, integ, rtol, cpu, j in rows:
     per = cpu / T / n
     rel = f"{per / base:.2f}" if base else "–"
     print(f"| {'rodas4 (library)' if integ == 'rodas4' else integ} | {rtol} | {n} | {cpu:.2f} | {float(j['equivalent_attempts']):.0f} | "
-          f"{ep:.1e} | {abs(j['p_mean'] - r['p_mean']) / r['p_sem_ring']:.2f} | {ev:.1e} | {yerr(j['y_final'], r['y_final']):.1e} | {per:.3e} | {rel} |")
+          f"{ep:.1e} | {abs(j['p_mean'] - r['p_mean']) / r['p_sem_ring']:.2f} | {ev:.1e} | {yerr(j.get('y_final'), r.get('y_final')):.1e} | {per:.3e} | {rel} |")
 print(f"load at the end {load()}", file=sys.stderr)

@@ -33,7 +33,8 @@
 //! ```text
 //! cargo run --release --example b30_statistic -- [--integrator rodas4|multirate]
 //!     [--rtol 1e-6] [--atol 1e-9] [--n 30] [--t-end 200] [--window 100] [--dt 0.25]
-//!     [--sub 1] [--batches 10] [--perturb 0] [--no-state]
+//!     [--sub 1] [--batches 10] [--perturb 0] [--perturb-all SEED] [--no-state]
+//!     [--mr-buffer 1] [--mr-threshold 1]
 //! cargo run --release --example b30_statistic -- --divergence 1e-10 --rtol 1e-8 --n 300
 //! cargo run --release --example b30_statistic -- --lyapunov --rtol 1e-9 --n 300
 //! ```
@@ -44,8 +45,12 @@
 //! default `MultirateOptions`, run from 0 to `t_w` and then from grid point to
 //! grid point (it has no dense output); each of these segments starts
 //! (`MultirateOptions::h0`) with the mean global step of the previous one.
+//! `--mr-buffer` and `--mr-threshold` set its `buffer` and `threshold`.
 //! `--perturb E` adds `E` to blade 0's displacement at `t = 0` (an ensemble
-//! member).
+//! member). With `--perturb-all SEED` every blade's displacement gets
+//! `E·u_i` instead, `u_i ∈ [−1, 1]` a fixed pseudo-random sequence of `SEED`
+//! (an ensemble member whose start differs on every blade, as an
+//! integrator's local errors do).
 //!
 //! `--divergence R2` runs the library's Rodas4 at `--rtol` and at `R2` (atol
 //! = 1e-3·rtol each) and prints the separation of the two trajectories every
@@ -82,6 +87,9 @@ struct Args {
     sub: usize,
     batches: usize,
     perturb: f64,
+    perturb_all: Option<u64>,
+    mr_buffer: usize,
+    mr_threshold: f64,
     state: bool,
     divergence: Option<f64>,
     lyapunov: bool,
@@ -92,7 +100,7 @@ const USAGE: &str = "b30_statistic: a steady-state statistic of B30 (mean contac
 
 usage: b30_statistic [--integrator rodas4|multirate] [--rtol R] [--atol A] [--n N]
            [--t-end T] [--window TW] [--dt DT] [--sub K] [--batches B] [--perturb E]
-           [--no-state]
+           [--perturb-all SEED] [--mr-buffer B] [--mr-threshold THETA] [--no-state]
        b30_statistic --divergence R2 [--rtol R] [--n N] [--t-end T] [--dt DT]
        b30_statistic --lyapunov [--rtol R] [--n N] [--t-end T] [--window TW] [--d0 D]
 
@@ -110,6 +118,9 @@ fn parse() -> Result<Option<Args>, String> {
         sub: 1,
         batches: 10,
         perturb: 0.0,
+        perturb_all: None,
+        mr_buffer: 1,
+        mr_threshold: 1.0,
         state: true,
         divergence: None,
         lyapunov: false,
@@ -136,6 +147,9 @@ fn parse() -> Result<Option<Args>, String> {
             "--sub" => a.sub = num::<usize>("--sub", value("--sub")?)?.max(1),
             "--batches" => a.batches = num::<usize>("--batches", value("--batches")?)?.max(1),
             "--perturb" => a.perturb = num("--perturb", value("--perturb")?)?,
+            "--mr-buffer" => a.mr_buffer = num("--mr-buffer", value("--mr-buffer")?)?,
+            "--mr-threshold" => a.mr_threshold = num("--mr-threshold", value("--mr-threshold")?)?,
+            "--perturb-all" => a.perturb_all = Some(num("--perturb-all", value("--perturb-all")?)?),
             "--no-state" => a.state = false,
             "--divergence" => a.divergence = Some(num("--divergence", value("--divergence")?)?),
             "--lyapunov" => a.lyapunov = true,
@@ -327,12 +341,36 @@ impl Window {
     }
 }
 
+/// SplitMix64 (Steele, Lea & Flood 2014): a fixed sequence for `--perturb-all`.
+struct Splitmix(u64);
+
+impl Splitmix {
+    /// The next value, uniform in `[−1, 1]`.
+    fn symmetric(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        2.0 * ((z >> 11) as f64 / (1u64 << 53) as f64) - 1.0
+    }
+}
+
 fn statistic(a: &Args) -> Result<String, String> {
     let e = |e: stickslip::Error| e.to_string();
     let sys = b30(a.n).map_err(e)?;
     let m = intervals(a.window, a.t_end, a.dt, a.batches)?;
     let mut y0 = sys.rest_state();
-    y0[0] += a.perturb;
+    match a.perturb_all {
+        None => y0[0] += a.perturb,
+        Some(seed) => {
+            let stride = sys.dim() / a.n;
+            let mut u = Splitmix(seed);
+            for x in y0.iter_mut().step_by(stride) {
+                *x += a.perturb * u.symmetric();
+            }
+        }
+    }
     let tol = Tolerances::new(a.rtol, a.atol).map_err(e)?;
     let length = a.t_end - a.window;
     let (samples_t, samples_y, counters, wall, fine): (Vec<f64>, Vec<Vec<f64>>, String, f64, _) =
@@ -373,7 +411,11 @@ fn statistic(a: &Args) -> Result<String, String> {
                 )
             }
             "multirate" => {
-                let mut opts = MultirateOptions::new(tol);
+                let mut opts = MultirateOptions {
+                    buffer: a.mr_buffer,
+                    threshold: a.mr_threshold,
+                    ..MultirateOptions::new(tol)
+                };
                 let times = grid(a.window, a.t_end, m);
                 let mut total = MultirateStats::default();
                 let add = |total: &mut MultirateStats, s: MultirateStats| {
@@ -448,7 +490,7 @@ fn statistic(a: &Args) -> Result<String, String> {
     };
     Ok(format!(
         "{{\"case\":\"B30-statistic\",\"integrator\":\"{}\",\"n\":{},\"rtol\":{:e},\"atol\":{:e},\
-         \"t_end\":{},\"window\":{},\"dt\":{},\"sub\":{},\"batches\":{},\"perturb\":{:e},\
+         \"t_end\":{},\"window\":{},\"dt\":{},\"sub\":{},\"batches\":{},\"perturb\":{:e},\"perturb_all\":{},\"mr_buffer\":{},\"mr_threshold\":{:e},\
          \"wall_s\":{wall:.6},{counters},{}{fine_json}{state}}}",
         a.integrator,
         a.n,
@@ -460,6 +502,9 @@ fn statistic(a: &Args) -> Result<String, String> {
         a.sub,
         a.batches,
         a.perturb,
+        a.perturb_all.map_or("null".to_string(), |s| s.to_string()),
+        a.mr_buffer,
+        a.mr_threshold,
         coarse.json(a.n, length, "")
     ))
 }
