@@ -31,7 +31,11 @@ pub struct MultirateOptions {
     /// Refinement threshold `θ > 0` on the per-cell error `e_i`
     /// (`f64::INFINITY`: refine the kinks only).
     pub threshold: f64,
-    /// Buffer cells `b` added on each side of a refined cell.
+    /// Buffer cells `b` added on each side of a refined cell. With
+    /// `2b + 1 ≥` the number of cells every refinement covers the whole
+    /// chain, so the global step is rejected and halved instead; on a
+    /// system with kinks that ends in [`Error::StepSizeTooSmall`] before
+    /// the first kink (use `refine: false` for a single-rate step).
     pub buffer: usize,
     /// Largest fraction of cells over the threshold for which a global step
     /// is kept, in `(0, 1]`.
