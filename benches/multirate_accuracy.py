@@ -17,8 +17,9 @@ initial state (blade 0's displacement + perturb; with a seed every blade's,
 `--perturb-all seed`), members of an ensemble. PERTURB_ALL="E:SEED" starts
 every run, the references included (cached under their own names), from
 the state with every blade's displacement perturbed (`--perturb E
---perturb-all SEED`): the problem without the unstable cyclic symmetry of
-the start at rest (docs/performance.md). Binary:
+--perturb-all SEED`): the problem whose P̄ does not hang on the roughness
+of the integration error, as the start at rest does at N >= 300
+(docs/performance.md, "Why the multirate P̄ stalls at N = 3000"). Binary:
 target/release/examples/b30_statistic (STAT env var overrides). RAW (default
 /tmp/multirate_accuracy.json) keeps every run (without the final states).
 """
