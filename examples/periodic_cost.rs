@@ -90,6 +90,12 @@ const USAGE: &str = "periodic_cost: monodromy vs plain period on a cyclic chain
   --forcing ew|ETA       --krylov: the GMRES forcing term, a fixed
                          tolerance (default 1e-6) or Eisenstat-Walker
                          (gamma 0.9, eta_max 0.9)
+  --recycle K            --krylov: recycle the Krylov spaces of earlier
+                         Newton steps as a preconditioner, at most K vectors
+                         (KrylovOptions::recycle; default 0, off)
+  --orbit-only           --krylov --law lugre: the Newton-Krylov orbit and its
+                         Arnoldi multipliers only (no full monodromy or full
+                         shooting)
   --diagnose             --krylov --law lugre: two more Arnoldi runs (Ritz
                          tolerance 1e-11; tangent rtol 1e-11) for the
                          multiplier deviation
@@ -677,12 +683,15 @@ fn run_krylov_lugre(
             .map_err(stickslip::Error::from)
         })?;
         plain.push(s);
-        let (s, _) = timed(|| monodromy(&chain, &mut rv(), t0, &guess, t))?;
-        full.push(s);
-        eprintln!(
-            "  plain {:.3} s; full monodromy {s:.3} s",
-            plain[plain.len() - 1]
-        );
+        let orbit_only = std::env::args().any(|a| a == "--orbit-only");
+        if !orbit_only {
+            let (s, _) = timed(|| monodromy(&chain, &mut rv(), t0, &guess, t))?;
+            full.push(s);
+            eprintln!(
+                "  plain {:.3} s; full monodromy {s:.3} s",
+                plain[plain.len() - 1]
+            );
+        }
         if newton_picard {
             let start = Instant::now();
             // Picard converges linearly (rate <= rho per step): more steps
@@ -782,6 +791,19 @@ fn run_krylov_lugre(
         krylov_dim = lead.krylov_dim;
         lead_mod = lead.multipliers[0].norm();
         eprintln!("  Arnoldi {s:.3} s, dimension {krylov_dim}, leading |mu| {lead_mod:.9}");
+        if orbit_only {
+            eprintln!(
+                "  orbit only: plain {:.3} s, Newton-Krylov {:.3} s ({:.1} plain periods), {} products, \
+                 recycling {} vectors, y0[..3] {:?}",
+                plain[plain.len() - 1],
+                shoot_kry[shoot_kry.len() - 1],
+                shoot_kry[shoot_kry.len() - 1] / plain[plain.len() - 1],
+                kry.products,
+                kopts.recycled_vectors(),
+                &kry.y0[..3]
+            );
+            continue;
+        }
         let (s, orbit) =
             timed(|| shoot(&chain, &mut rv(), &guess, &opts).map_err(stickslip::Error::from))?;
         shoot_full.push(s);
@@ -855,6 +877,20 @@ fn run_krylov_lugre(
             );
             eprintln!("  diagnosis{diagnosis}");
         }
+    }
+    if full.is_empty() {
+        // --orbit-only
+        let (p, k, a) = (min(&plain), min(&shoot_kry), min(&arn));
+        return Ok(format!(
+            "{{\"example\": \"periodic_cost\", \"mode\": \"krylov-orbit\", \"law\": \"lugre\", \
+             \"blades\": {n}, \"plain_s\": {p:.6}, \"krylov_shooting_s\": {k:.6}, \
+             \"krylov_shooting_ratio\": {:.1}, \"newton_iterations\": {newton}, \
+             \"products\": {products}, \"recycled_vectors\": {}, \"arnoldi_s\": {a:.6}, \
+             \"leading_modulus\": {lead_mod:.9}, \"forcing\": \"{:?}\", \"gmres_iterations\": {gmres_iterations}}}",
+            k / p,
+            kopts.recycled_vectors(),
+            kopts.forcing_term(),
+        ));
     }
     let (p, f, k, a, sf) = (
         min(&plain),
@@ -1184,6 +1220,7 @@ fn main() -> ExitCode {
     let mut rtols_given = false;
     let mut newton_picard = false;
     let mut kopts = KrylovOptions::new();
+    let mut recycle = 0usize;
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         match a.as_str() {
@@ -1239,6 +1276,14 @@ fn main() -> ExitCode {
                 }
             },
             "--diagnose" => diagnose = true,
+            "--orbit-only" => {} // read by run_krylov_lugre
+            "--recycle" => match args.next().map(|v| v.parse::<usize>()) {
+                Some(Ok(k)) => recycle = k,
+                _ => {
+                    eprintln!("error: --recycle takes a number of vectors");
+                    return ExitCode::FAILURE;
+                }
+            },
             "--newton-picard" => newton_picard = true,
             "--forcing" => match args.next().as_deref().map(|f| match f {
                 "ew" => KrylovOptions::new().eisenstat_walker(0.9, 0.9),
@@ -1288,6 +1333,13 @@ fn main() -> ExitCode {
             }
         }
     }
+    kopts = match kopts.recycle(recycle) {
+        Ok(k) => k,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::FAILURE;
+        }
+    };
     for n in sizes {
         let lugre_law = || {
             LuGre::new(
