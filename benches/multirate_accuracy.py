@@ -12,6 +12,8 @@ Reference per N: the library's RODAS4 at REF_RTOL (default 1e-10, atol
 1e-3 rtol) sampled SUB = 5 times finer than DT for the energy balance;
 computed once and cached in REFDIR. LADDER: "N:integrator:rtol,...;..."
 entries separated by spaces (default below); atol = 1e-3 rtol throughout.
+An integrator "multirate@F" is the multirate step with max_refined = F
+(`--mr-max-refined F`; plain "multirate" keeps the default).
 ENSEMBLE: "N:perturb:rtol[:seed] ..." extra library runs from a perturbed
 initial state (blade 0's displacement + perturb; with a seed every blade's,
 `--perturb-all seed`), members of an ensemble. PERTURB_ALL="E:SEED" starts
@@ -57,6 +59,10 @@ def load():
     return open("/proc/loadavg").read().split()[:3]
 
 def run_timed(integ, rtol, n, *extra):
+    # "multirate@F": the multirate step with MultirateOptions::max_refined = F
+    if "@" in integ:
+        integ, frac = integ.split("@")
+        extra = ("--mr-max-refined", frac, *extra)
     cmd = ["nice", "-n", NICE, STAT, "--integrator", integ, "--n", str(n), "--t-end", f"{T:g}",
            "--window", f"{TW:g}", "--dt", DT, "--rtol", rtol, "--atol", f"{1e-3 * float(rtol):g}", *START, *extra]
     p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL)
@@ -129,8 +135,12 @@ for n, p, j in ens:
           f"v² {j['v2_mean']:.6e} (rel. diff {abs(j['v2_mean'] - r['v2_mean']) / r['v2_mean']:.1e})")
 print()
 base = next((c / T / n for n, i, r, c, _ in rows if n == NS[0] and i == "rodas4" and r == "1e-6"), None)
-print("| integrator | rtol | N | CPU s | equivalent global attempts | error of P̄ | error / ring s.e. of P̄ | error of v² | error of y(T) | s per unit time per blade | vs library rtol 1e-6 at N = 30 |")
-print("|---|---|---|---|---|---|---|---|---|---|---|")
+def block_error(j, r):
+    """Largest relative error of the ring blocks' P̄ (N/10 contacts each)."""
+    return max(abs(a - b) / abs(b) for a, b in zip(j["p_ring_blocks"], r["p_ring_blocks"]))
+
+print("| integrator | rtol | N | CPU s | equivalent global attempts | error of P̄ | block | balance | error / ring s.e. of P̄ | error of v² | error of y(T) | s per unit time per blade | vs library rtol 1e-6 at N = 30 |")
+print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
 for n, integ, rtol, cpu, j in rows:
     r = refs[n]
     ep = abs(j["p_mean"] - r["p_mean"]) / r["p_mean"]
@@ -138,5 +148,5 @@ for n, integ, rtol, cpu, j in rows:
     per = cpu / T / n
     rel = f"{per / base:.2f}" if base else "–"
     print(f"| {'rodas4 (library)' if integ == 'rodas4' else integ} | {rtol} | {n} | {cpu:.2f} | {float(j['equivalent_attempts']):.0f} | "
-          f"{ep:.1e} | {abs(j['p_mean'] - r['p_mean']) / r['p_sem_ring']:.2f} | {ev:.1e} | {yerr(j.get('y_final'), r.get('y_final')):.1e} | {per:.3e} | {rel} |")
+          f"{ep:.1e} | {block_error(j, r):.1e} | {j['balance_residual']:.1e} | {abs(j['p_mean'] - r['p_mean']) / r['p_sem_ring']:.2f} | {ev:.1e} | {yerr(j.get('y_final'), r.get('y_final')):.1e} | {per:.3e} | {rel} |")
 print(f"load at the end {load()}", file=sys.stderr)

@@ -34,7 +34,7 @@
 //! cargo run --release --example b30_statistic -- [--integrator rodas4|multirate]
 //!     [--rtol 1e-6] [--atol 1e-9] [--n 30] [--t-end 200] [--window 100] [--dt 0.25]
 //!     [--sub 1] [--batches 10] [--perturb 0] [--perturb-all SEED] [--no-state]
-//!     [--mr-buffer 1] [--mr-threshold 1]
+//!     [--mr-buffer 1] [--mr-threshold 1] [--mr-max-refined 0.25]
 //! cargo run --release --example b30_statistic -- --divergence 1e-10 --rtol 1e-8 --n 300
 //! cargo run --release --example b30_statistic -- --lyapunov --rtol 1e-9 --n 300
 //! ```
@@ -45,7 +45,8 @@
 //! default `MultirateOptions`, run from 0 to `t_w` and then from grid point to
 //! grid point (it has no dense output); each of these segments starts
 //! (`MultirateOptions::h0`) with the mean global step of the previous one.
-//! `--mr-buffer` and `--mr-threshold` set its `buffer` and `threshold`.
+//! `--mr-buffer`, `--mr-threshold` and `--mr-max-refined` set its `buffer`,
+//! `threshold` and `max_refined`.
 //! `--perturb E` adds `E` to blade 0's displacement at `t = 0` (an ensemble
 //! member). With `--perturb-all SEED` every blade's displacement gets
 //! `E·u_i` instead, `u_i ∈ [−1, 1]` a fixed pseudo-random sequence of `SEED`
@@ -90,6 +91,7 @@ struct Args {
     perturb_all: Option<u64>,
     mr_buffer: usize,
     mr_threshold: f64,
+    mr_max_refined: f64,
     state: bool,
     divergence: Option<f64>,
     lyapunov: bool,
@@ -100,7 +102,7 @@ const USAGE: &str = "b30_statistic: a steady-state statistic of B30 (mean contac
 
 usage: b30_statistic [--integrator rodas4|multirate] [--rtol R] [--atol A] [--n N]
            [--t-end T] [--window TW] [--dt DT] [--sub K] [--batches B] [--perturb E]
-           [--perturb-all SEED] [--mr-buffer B] [--mr-threshold THETA] [--no-state]
+           [--perturb-all SEED] [--mr-buffer B] [--mr-threshold THETA] [--mr-max-refined F] [--no-state]
        b30_statistic --divergence R2 [--rtol R] [--n N] [--t-end T] [--dt DT]
        b30_statistic --lyapunov [--rtol R] [--n N] [--t-end T] [--window TW] [--d0 D]
 
@@ -121,6 +123,7 @@ fn parse() -> Result<Option<Args>, String> {
         perturb_all: None,
         mr_buffer: 1,
         mr_threshold: 1.0,
+        mr_max_refined: 0.25,
         state: true,
         divergence: None,
         lyapunov: false,
@@ -149,6 +152,9 @@ fn parse() -> Result<Option<Args>, String> {
             "--perturb" => a.perturb = num("--perturb", value("--perturb")?)?,
             "--mr-buffer" => a.mr_buffer = num("--mr-buffer", value("--mr-buffer")?)?,
             "--mr-threshold" => a.mr_threshold = num("--mr-threshold", value("--mr-threshold")?)?,
+            "--mr-max-refined" => {
+                a.mr_max_refined = num("--mr-max-refined", value("--mr-max-refined")?)?
+            }
             "--perturb-all" => a.perturb_all = Some(num("--perturb-all", value("--perturb-all")?)?),
             "--no-state" => a.state = false,
             "--divergence" => a.divergence = Some(num("--divergence", value("--divergence")?)?),
@@ -414,6 +420,7 @@ fn statistic(a: &Args) -> Result<String, String> {
                 let mut opts = MultirateOptions {
                     buffer: a.mr_buffer,
                     threshold: a.mr_threshold,
+                    max_refined: a.mr_max_refined,
                     ..MultirateOptions::new(tol)
                 };
                 let times = grid(a.window, a.t_end, m);
@@ -490,7 +497,7 @@ fn statistic(a: &Args) -> Result<String, String> {
     };
     Ok(format!(
         "{{\"case\":\"B30-statistic\",\"integrator\":\"{}\",\"n\":{},\"rtol\":{:e},\"atol\":{:e},\
-         \"t_end\":{},\"window\":{},\"dt\":{},\"sub\":{},\"batches\":{},\"perturb\":{:e},\"perturb_all\":{},\"mr_buffer\":{},\"mr_threshold\":{:e},\
+         \"t_end\":{},\"window\":{},\"dt\":{},\"sub\":{},\"batches\":{},\"perturb\":{:e},\"perturb_all\":{},\"mr_buffer\":{},\"mr_threshold\":{:e},\"mr_max_refined\":{},\
          \"wall_s\":{wall:.6},{counters},{}{fine_json}{state}}}",
         a.integrator,
         a.n,
@@ -505,6 +512,7 @@ fn statistic(a: &Args) -> Result<String, String> {
         a.perturb_all.map_or("null".to_string(), |s| s.to_string()),
         a.mr_buffer,
         a.mr_threshold,
+        a.mr_max_refined,
         coarse.json(a.n, length, "")
     ))
 }

@@ -90,9 +90,6 @@ const USAGE: &str = "periodic_cost: monodromy vs plain period on a cyclic chain
   --forcing ew|ETA       --krylov: the GMRES forcing term, a fixed
                          tolerance (default 1e-6) or Eisenstat-Walker
                          (gamma 0.9, eta_max 0.9)
-  --recycle K            --krylov: recycle the Krylov spaces of earlier
-                         Newton steps as a preconditioner, at most K vectors
-                         (KrylovOptions::recycle; default 0, off)
   --orbit-only           --krylov --law lugre: the Newton-Krylov orbit and its
                          Arnoldi multipliers only (no full monodromy or full
                          shooting)
@@ -794,12 +791,11 @@ fn run_krylov_lugre(
         if orbit_only {
             eprintln!(
                 "  orbit only: plain {:.3} s, Newton-Krylov {:.3} s ({:.1} plain periods), {} products, \
-                 recycling {} vectors, y0[..3] {:?}",
+                 y0[..3] {:?}",
                 plain[plain.len() - 1],
                 shoot_kry[shoot_kry.len() - 1],
                 shoot_kry[shoot_kry.len() - 1] / plain[plain.len() - 1],
                 kry.products,
-                kopts.recycled_vectors(),
                 &kry.y0[..3]
             );
             continue;
@@ -885,10 +881,9 @@ fn run_krylov_lugre(
             "{{\"example\": \"periodic_cost\", \"mode\": \"krylov-orbit\", \"law\": \"lugre\", \
              \"blades\": {n}, \"plain_s\": {p:.6}, \"krylov_shooting_s\": {k:.6}, \
              \"krylov_shooting_ratio\": {:.1}, \"newton_iterations\": {newton}, \
-             \"products\": {products}, \"recycled_vectors\": {}, \"arnoldi_s\": {a:.6}, \
+             \"products\": {products}, \"arnoldi_s\": {a:.6}, \
              \"leading_modulus\": {lead_mod:.9}, \"forcing\": \"{:?}\", \"gmres_iterations\": {gmres_iterations}}}",
             k / p,
-            kopts.recycled_vectors(),
             kopts.forcing_term(),
         ));
     }
@@ -1220,7 +1215,6 @@ fn main() -> ExitCode {
     let mut rtols_given = false;
     let mut newton_picard = false;
     let mut kopts = KrylovOptions::new();
-    let mut recycle = 0usize;
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         match a.as_str() {
@@ -1277,13 +1271,6 @@ fn main() -> ExitCode {
             },
             "--diagnose" => diagnose = true,
             "--orbit-only" => {} // read by run_krylov_lugre
-            "--recycle" => match args.next().map(|v| v.parse::<usize>()) {
-                Some(Ok(k)) => recycle = k,
-                _ => {
-                    eprintln!("error: --recycle takes a number of vectors");
-                    return ExitCode::FAILURE;
-                }
-            },
             "--newton-picard" => newton_picard = true,
             "--forcing" => match args.next().as_deref().map(|f| match f {
                 "ew" => KrylovOptions::new().eisenstat_walker(0.9, 0.9),
@@ -1333,13 +1320,6 @@ fn main() -> ExitCode {
             }
         }
     }
-    kopts = match kopts.recycle(recycle) {
-        Ok(k) => k,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return ExitCode::FAILURE;
-        }
-    };
     for n in sizes {
         let lugre_law = || {
             LuGre::new(

@@ -82,9 +82,6 @@ use crate::system::{BlockTridiagonal, OdeJacobian, OdeSystem};
 /// Largest Krylov dimension (GMRES restart length, Arnoldi space) accepted.
 pub const MAX_KRYLOV_DIM: usize = 500;
 
-/// Most recycled Krylov vectors accepted by [`KrylovOptions::recycle`].
-pub const MAX_RECYCLED_VECTORS: usize = 5000;
-
 /// Largest number of stored Krylov basis entries, `(m + 1) n` (256 MB).
 const MAX_BASIS_ENTRIES: usize = 1 << 25;
 
@@ -391,7 +388,6 @@ pub struct KrylovOptions {
     max_products: usize,
     forcing: ForcingTerm,
     product: TangentProduct,
-    recycle: usize,
 }
 
 impl Default for KrylovOptions {
@@ -409,7 +405,6 @@ impl KrylovOptions {
             max_products: 1000,
             forcing: ForcingTerm::Fixed(1e-6),
             product: TangentProduct::Jacobian,
-            recycle: 0,
         }
     }
     /// GMRES restart length `m` (`1 ≤ m ≤` [`MAX_KRYLOV_DIM`]).
@@ -479,39 +474,9 @@ impl KrylovOptions {
     pub fn product(self, product: TangentProduct) -> Self {
         Self { product, ..self }
     }
-    /// Recycles the Krylov spaces of earlier Newton steps as a right
-    /// preconditioner of GMRES (see [`shoot_krylov`]), keeping at most
-    /// `max_vectors` stored basis vectors of length `n` (`0`, the default:
-    /// off). No products are spent on it: each layer comes from the Arnoldi
-    /// relation GMRES built anyway.
-    ///
-    /// ```
-    /// use stickslip::periodic::KrylovOptions;
-    /// assert_eq!(KrylovOptions::new().recycled_vectors(), 0);
-    /// assert_eq!(KrylovOptions::new().recycle(120)?.recycled_vectors(), 120);
-    /// assert!(KrylovOptions::new().recycle(usize::MAX).is_err());
-    /// # Ok::<(), stickslip::Error>(())
-    /// ```
-    pub fn recycle(self, max_vectors: usize) -> Result<Self> {
-        if max_vectors > MAX_RECYCLED_VECTORS {
-            return Err(Error::InvalidParameter {
-                name: "recycle",
-                value: max_vectors as f64,
-                reason: "at most periodic::MAX_RECYCLED_VECTORS (5000) recycled vectors",
-            });
-        }
-        Ok(Self {
-            recycle: max_vectors,
-            ..self
-        })
-    }
     /// The restart length.
     pub fn restart_length(&self) -> usize {
         self.restart
-    }
-    /// Most recycled Krylov vectors ([`Self::recycle`]; 0: off).
-    pub fn recycled_vectors(&self) -> usize {
-        self.recycle
     }
     /// The forcing term.
     pub fn forcing_term(&self) -> ForcingTerm {
@@ -549,202 +514,31 @@ type Product<'f> = dyn FnMut(&[f64], &mut [f64]) -> Result<()> + 'f;
 /// A Ritz value, its residual estimate and its eigenvector of `H_m`.
 type RitzPair = (Complex<f64>, f64, Vec<Complex<f64>>);
 
-/// One layer `L⁻¹ = I + Z (H⁻¹ − I) Zᵀ` of a [`Recycled`] preconditioner:
-/// `Z` (`k` orthonormal columns of length `n`) and `H = Zᵀ B Z` of the
-/// operator `B` of the GMRES cycle that built `Z` (its Arnoldi relation
-/// `B Z = Z H + h_{k+1,k} z_{k+1} e_kᵀ`), stored as `D = H⁻¹ − I`.
-#[derive(Debug, Clone)]
-struct Layer {
-    z: Vec<f64>,
-    d: DMatrix<f64>,
-}
-
-/// A right preconditioner recycled from the GMRES solves of earlier Newton
-/// steps: `P⁻¹ = L₁⁻¹ L₂⁻¹ ⋯ L_J⁻¹`, layer `j` built from the last cycle of
-/// step `j` on the operator `(M_j − I) L₁⁻¹ ⋯ L_{j−1}⁻¹`. On the space `Z_j`
-/// it inverts that operator as far as the space was invariant under it, and
-/// it is the identity on the complement, so every layer is nonsingular and
-/// GMRES on `(M − I) P⁻¹` minimises the true residual `‖b − (M − I) x‖₂`
-/// with `x = P⁻¹ z` whatever the layers' staleness (the adaptively
-/// preconditioned GMRES of Baglama, Calvetti, Golub & Reichel, *SIAM J. Sci.
-/// Comput.* 20, 1998, with the whole Krylov space kept instead of its
-/// approximate invariant subspace). The oldest layers go first when the
-/// stored vectors exceed the limit.
-#[derive(Debug, Clone, Default)]
-struct Recycled {
-    layers: std::collections::VecDeque<Layer>,
-    vectors: usize,
-}
-
-/// Largest condition number `‖H‖_F ‖H⁻¹‖_F` of a layer's Hessenberg matrix
-/// that is kept (a nearly singular `H` would amplify a stale direction).
-const MAX_LAYER_CONDITION: f64 = 1e10;
-
-impl Recycled {
-    /// `out = P⁻¹ v` (the newest layer first).
-    fn apply(&self, v: &[f64], out: &mut [f64]) {
-        out.copy_from_slice(v);
-        let n = v.len();
-        for layer in self.layers.iter().rev() {
-            let k = layer.d.nrows();
-            let c: Vec<f64> = (0..k)
-                .map(|i| dot(&layer.z[i * n..(i + 1) * n], out))
-                .collect();
-            for i in 0..k {
-                let di: f64 = (0..k).map(|j| layer.d[(i, j)] * c[j]).sum();
-                out.iter_mut()
-                    .zip(&layer.z[i * n..(i + 1) * n])
-                    .for_each(|(o, z)| *o += di * z);
-            }
-        }
-    }
-
-    /// Adds the layer of a GMRES cycle (`k ≥ 1` basis vectors, `H` its
-    /// `k × k` Hessenberg matrix) unless `H` is singular or ill-conditioned,
-    /// then drops the oldest layers above `max_vectors`. Returns whether it
-    /// was added.
-    fn push(&mut self, cycle: Cycle, max_vectors: usize) -> bool {
-        let k = cycle.h.ncols();
-        if k == 0 || k > max_vectors || cycle.h.nrows() != k + 1 {
-            return false;
-        }
-        let hk = cycle.h.view((0, 0), (k, k)).into_owned();
-        let whole = std::env::var("REC_WHOLE").is_ok();
-        let (z, t) = if whole {
-            (cycle.basis, hk)
-        } else {
-            // the Ritz pairs whose residual h_{k+1,k}|s_k| is small: an
-            // approximate invariant subspace U = V W, T = Wᵀ H W
-            let n = cycle.basis.len() / k;
-            let Ok(pairs) = ritz(&cycle.h, k, k) else {
-                return false;
-            };
-            let mut w: Vec<Vec<f64>> = Vec::new();
-            for (theta, res, sv) in pairs {
-                if !(res <= RITZ_KEEP * theta.norm()) || theta.im < 0.0 {
-                    continue;
-                }
-                let parts: Vec<Vec<f64>> = if theta.im.abs() <= 1e-12 * theta.norm() {
-                    vec![sv.iter().map(|c| c.re).collect()]
-                } else {
-                    vec![
-                        sv.iter().map(|c| c.re).collect(),
-                        sv.iter().map(|c| c.im).collect(),
-                    ]
-                };
-                for mut p in parts {
-                    for _ in 0..2 {
-                        for q in &w {
-                            let c = dot(&p, q);
-                            p.iter_mut().zip(q).for_each(|(a, b)| *a -= c * b);
-                        }
-                    }
-                    let nn = norm2(&p);
-                    if nn > 1e-8 {
-                        p.iter_mut().for_each(|a| *a /= nn);
-                        w.push(p);
-                    }
-                }
-            }
-            let r = w.len();
-            if r == 0 {
-                return false;
-            }
-            let wm = DMatrix::<f64>::from_fn(k, r, |i, j| w[j][i]);
-            let t = wm.transpose() * &hk * &wm;
-            let mut z = vec![0.0; r * n];
-            for (j, wj) in w.iter().enumerate() {
-                for (i, &c) in wj.iter().enumerate() {
-                    z[j * n..(j + 1) * n]
-                        .iter_mut()
-                        .zip(&cycle.basis[i * n..(i + 1) * n])
-                        .for_each(|(zz, v)| *zz += c * v);
-                }
-            }
-            (z, t)
-        };
-        let r = t.nrows();
-        let Some(inv) = t.clone().try_inverse() else {
-            return false;
-        };
-        let cond = t.norm() * inv.norm();
-        if !(cond.is_finite() && cond <= MAX_LAYER_CONDITION) {
-            return false;
-        }
-        let d = inv - DMatrix::<f64>::identity(r, r);
-        self.layers.push_back(Layer { z, d });
-        self.vectors += r;
-        while self.vectors > max_vectors {
-            match self.layers.pop_front() {
-                Some(old) => self.vectors -= old.d.nrows(),
-                None => break,
-            }
-        }
-        true
-    }
-}
-
-/// Relative residual `‖B x − θ x‖ / |θ|` below which a Ritz pair of a GMRES
-/// cycle goes into the recycled layer.
-const RITZ_KEEP: f64 = 1e-3;
-
-#[cfg(test)]
-impl Layer {
-    fn into_cycle(self) -> Cycle {
-        let k = self.d.nrows();
-        let hk = (self.d + DMatrix::<f64>::identity(k, k))
-            .try_inverse()
-            .unwrap_or_else(|| DMatrix::zeros(k, k));
-        let mut h = DMatrix::zeros(k + 1, k);
-        h.view_mut((0, 0), (k, k)).copy_from(&hk);
-        Cycle { basis: self.z, h }
-    }
-}
-
-/// The last cycle of a GMRES solve: its `k` orthonormal basis vectors (in
-/// the preconditioned variable) and the `(k + 1) × k` Hessenberg matrix
-/// before the Givens rotations.
-#[derive(Debug, Clone)]
-struct Cycle {
-    basis: Vec<f64>,
-    h: DMatrix<f64>,
-}
-
 /// Restarted GMRES on `A x = b` from `x = 0`, `A x` by `apply` (counted in
-/// `used`, stopped at `budget`), right-preconditioned by `prec` if given
-/// (GMRES on `A P⁻¹ z = b`, `x = P⁻¹ z`). Returns the GMRES iterations,
-/// whether `‖b − A x‖ ≤ tol ‖b‖` was reached, and the last cycle's Arnoldi
-/// relation.
-#[allow(clippy::too_many_arguments)]
+/// `used`, stopped at `budget`). Returns the GMRES iterations and whether
+/// `‖b − A x‖ ≤ tol ‖b‖` was reached.
 fn gmres(
     apply: &mut Product<'_>,
-    prec: Option<&Recycled>,
     b: &[f64],
     x: &mut [f64],
     restart: usize,
     tol: f64,
     used: &mut usize,
     budget: usize,
-) -> Result<(usize, bool, Option<Cycle>)> {
+) -> Result<(usize, bool)> {
     let n = b.len();
     x.fill(0.0);
     let beta0 = norm2(b);
     if beta0 == 0.0 {
-        return Ok((0, true, None));
+        return Ok((0, true));
     }
     let m = restart.min(n).max(1);
     check_basis("GMRES basis", m, n)?;
     let mut basis = vec![0.0; (m + 1) * n];
     let mut h = DMatrix::<f64>::zeros(m + 1, m);
-    let mut h_raw = DMatrix::<f64>::zeros(m + 1, m);
     let (mut cs, mut sn, mut g) = (vec![0.0; m], vec![0.0; m], vec![0.0; m + 1]);
     let mut r = b.to_vec();
     let mut w = vec![0.0; n];
-    let mut pv = if prec.is_some() {
-        vec![0.0; n]
-    } else {
-        Vec::new()
-    };
     let mut iterations = 0;
     let mut beta = beta0;
     loop {
@@ -755,7 +549,6 @@ fn gmres(
         g.fill(0.0);
         g[0] = beta;
         h.fill(0.0);
-        h_raw.fill(0.0);
         let mut k = 0;
         let mut done = false;
         while k < m {
@@ -763,13 +556,7 @@ fn gmres(
                 break;
             }
             let (head, tail) = basis.split_at_mut((k + 1) * n);
-            match prec {
-                Some(p) => {
-                    p.apply(&head[k * n..], &mut pv);
-                    apply(&pv, &mut w)?;
-                }
-                None => apply(&head[k * n..], &mut w)?,
-            }
+            apply(&head[k * n..], &mut w)?;
             *used += 1;
             iterations += 1;
             // modified Gram–Schmidt, twice (re-orthogonalisation)
@@ -783,9 +570,6 @@ fn gmres(
             }
             let hn = norm2(&w);
             h[(k + 1, k)] = hn;
-            for i in 0..=k + 1 {
-                h_raw[(i, k)] = h[(i, k)];
-            }
             if hn > 0.0 {
                 tail[..n].iter_mut().zip(&w).for_each(|(v, w)| *v = w / hn);
             }
@@ -815,39 +599,25 @@ fn gmres(
                 break;
             }
         }
-        // z = V_k y, H_k y = g (upper triangular after the rotations); x += P⁻¹ z
+        // x += V_k y, H_k y = g (upper triangular after the rotations)
         let mut y = vec![0.0; k];
         for i in (0..k).rev() {
             let s: f64 = (i + 1..k).map(|j| h[(i, j)] * y[j]).sum();
             y[i] = (g[i] - s) / h[(i, i)];
         }
-        let mut z = vec![0.0; n];
         for (i, yi) in y.iter().enumerate() {
-            z.iter_mut()
+            x.iter_mut()
                 .zip(&basis[i * n..(i + 1) * n])
-                .for_each(|(z, v)| *z += yi * v);
-        }
-        match prec {
-            Some(p) => {
-                p.apply(&z, &mut pv);
-                x.iter_mut().zip(&pv).for_each(|(x, d)| *x += d);
-            }
-            None => x.iter_mut().zip(&z).for_each(|(x, d)| *x += d),
+                .for_each(|(x, v)| *x += yi * v);
         }
         if x.iter().any(|v| !v.is_finite()) {
             return Err(Error::NonFinite { t: f64::NAN });
         }
-        let cycle = || {
-            (k > 0).then(|| Cycle {
-                basis: basis[..k * n].to_vec(),
-                h: h_raw.view((0, 0), (k + 1, k)).into_owned(),
-            })
-        };
         if done {
-            return Ok((iterations, true, cycle()));
+            return Ok((iterations, true));
         }
         if *used >= budget || k == 0 {
-            return Ok((iterations, false, cycle()));
+            return Ok((iterations, false));
         }
         // restart from the true residual
         apply(x, &mut w)?;
@@ -857,7 +627,7 @@ fn gmres(
             .for_each(|(r, (b, w))| *r = b - w);
         beta = norm2(&r);
         if beta <= tol * beta0 {
-            return Ok((iterations, true, cycle()));
+            return Ok((iterations, true));
         }
     }
 }
@@ -999,10 +769,6 @@ where
     let mut forcing_terms = Vec::new();
     let mut prev: Option<(f64, f64)> = None;
     let mut delta = vec![0.0; n];
-    if let Err(e) = check_basis("recycled Krylov vectors", krylov.recycle, n) {
-        return Err(fail(e, history, y));
-    }
-    let mut recycled = Recycled::default();
     for it in 0..=opts.max_iterations {
         let tau = opts.tol * inf_norm(&y).max(1.0);
         if rn <= tau {
@@ -1037,7 +803,6 @@ where
         };
         let solved = gmres(
             &mut apply,
-            (krylov.recycle > 0).then_some(&recycled),
             &b,
             &mut delta,
             krylov.restart,
@@ -1046,12 +811,7 @@ where
             krylov.max_products,
         );
         match solved {
-            Ok((iters, _, cycle)) => {
-                linear_iterations.push(iters);
-                if let Some(cycle) = cycle.filter(|_| krylov.recycle > 0) {
-                    recycled.push(cycle, krylov.recycle);
-                }
-            }
+            Ok((iters, _)) => linear_iterations.push(iters),
             Err(e) => return Err(fail(e, history, y)),
         }
         // damping: halve λ until the residual decreases (a fixed η: the
@@ -1346,135 +1106,6 @@ mod tests {
     use super::*;
     use nalgebra::DVector;
 
-    /// A non-symmetric `n × n` matrix like `M − I` of an unstable orbit:
-    /// `−I + 0.6 R` (a contraction of rate 0.6, `R` a fixed pseudo-random
-    /// orthogonal-like mix) plus four outlying eigenvalues (multipliers
-    /// 4.1, 3.7, `−1.7 ± 2.0i`, i.e. `μ − 1`) on the first coordinates.
-    fn shooting_like(n: usize) -> DMatrix<f64> {
-        let mut state = 12345u64;
-        let mut rnd = || {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-        };
-        let mut a = DMatrix::<f64>::from_fn(n, n, |_, _| rnd() * 0.6 / (n as f64).sqrt());
-        for i in 0..n {
-            a[(i, i)] -= 1.0;
-        }
-        for (i, mu) in [(0, 4.1), (1, 3.7)] {
-            for j in 0..n {
-                a[(i, j)] = 0.0;
-                a[(j, i)] = if j == i { mu - 1.0 } else { 0.01 * rnd() };
-            }
-        }
-        // the complex pair −1.7 ± 2.0i as a 2×2 rotation block on (2, 3)
-        for j in 0..n {
-            for i in [2, 3] {
-                a[(i, j)] = 0.0;
-            }
-        }
-        a[(2, 2)] = -2.7;
-        a[(2, 3)] = 2.0;
-        a[(3, 2)] = -2.0;
-        a[(3, 3)] = -2.7;
-        a
-    }
-
-    /// Recycling: the second and third solves with the same matrix and new
-    /// right-hand sides, preconditioned by the layers of the earlier solves,
-    /// reach the same tolerance in fewer products, and the solution is the
-    /// one of an LU solve (nalgebra, independent of GMRES) to the tolerance.
-    /// A layer built for another matrix (stale) still leaves GMRES exact.
-    #[test]
-    fn recycled_layers_cut_iterations_and_keep_the_solution() {
-        let n = 60;
-        let a = shooting_like(n);
-        let rhs = |seed: f64| DVector::from_fn(n, |i, _| (seed * (i as f64 + 1.0)).sin());
-        let tol = 1e-10;
-        let mut rec = Recycled::default();
-        let mut counts = vec![];
-        for (j, seed) in [0.7, 1.3, 2.9, 3.3, 4.7, 5.1].into_iter().enumerate() {
-            // a slowly changing matrix, as along converging Newton steps
-            let a_j = &a
-                + DMatrix::<f64>::from_fn(n, n, |r, c| {
-                    1e-4 * j as f64 * ((r * n + c) as f64).cos()
-                });
-            let lu = a_j.clone().lu();
-            let mut apply = |v: &[f64], out: &mut [f64]| -> Result<()> {
-                out.copy_from_slice((&a_j * DVector::from_column_slice(v)).as_slice());
-                Ok(())
-            };
-            let b = rhs(seed);
-            let mut x = vec![0.0; n];
-            let mut used = 0;
-            let prec = (!rec.layers.is_empty()).then_some(&rec);
-            let (it, ok, cycle) = gmres(
-                &mut apply,
-                prec,
-                b.as_slice(),
-                &mut x,
-                60,
-                tol,
-                &mut used,
-                500,
-            )
-            .unwrap();
-            assert!(ok);
-            let exact = lu.solve(&b).unwrap();
-            let err = (DVector::from_column_slice(&x) - &exact).amax() / exact.amax();
-            assert!(err < 1e-8, "seed {seed}: {err:e}");
-            counts.push(it);
-            assert!(rec.push(cycle.unwrap(), 200));
-        }
-        // the first solve (no layer) takes 20 or more; once the layers span
-        // most of the space, at most half of that
-        eprintln!("GMRES iterations with recycling {counts:?}");
-        assert!(counts[0] >= 20, "{counts:?}");
-        assert!(
-            counts[4] * 2 <= counts[0] && counts[5] * 2 <= counts[0],
-            "{counts:?}"
-        );
-        assert!(counts.windows(2).all(|w| w[1] <= w[0] + 1), "{counts:?}");
-        assert_eq!(rec.vectors, counts.iter().sum::<usize>());
-        // the limit drops the oldest layers
-        let mut small = rec.clone();
-        let first = small.layers[0].d.nrows();
-        assert!(small.push(rec.layers[2].clone().into_cycle(), first + 1));
-        assert!(small.vectors <= first + 1);
-        // stale layers (built for a quite different matrix) keep GMRES exact
-        let other = shooting_like(n).map(|v| v * 0.5) - DMatrix::<f64>::identity(n, n) * 0.5;
-        let other_lu = other.clone().lu();
-        let mut apply_other = |v: &[f64], out: &mut [f64]| -> Result<()> {
-            out.copy_from_slice((&other * DVector::from_column_slice(v)).as_slice());
-            Ok(())
-        };
-        let b = rhs(4.1);
-        let mut x = vec![0.0; n];
-        let mut used = 0;
-        let (_, ok, _) = gmres(
-            &mut apply_other,
-            Some(&rec),
-            b.as_slice(),
-            &mut x,
-            60,
-            tol,
-            &mut used,
-            500,
-        )
-        .unwrap();
-        assert!(ok);
-        let exact = other_lu.solve(&b).unwrap();
-        let err = (DVector::from_column_slice(&x) - &exact).amax() / exact.amax();
-        assert!(err < 1e-8, "stale: {err:e}");
-        // a singular layer is refused
-        let z = Cycle {
-            basis: vec![1.0; n],
-            h: DMatrix::zeros(2, 1),
-        };
-        assert!(!rec.clone().push(z, 1000));
-    }
-
     /// GMRES solves a non-symmetric 3×3 system exactly in 3 iterations.
     #[test]
     fn gmres_small_system() {
@@ -1487,34 +1118,14 @@ mod tests {
             out.copy_from_slice((&a * DVector::from_column_slice(v)).as_slice());
             Ok(())
         };
-        let (it, ok, _) = gmres(
-            &mut apply,
-            None,
-            b.as_slice(),
-            &mut x,
-            10,
-            1e-12,
-            &mut used,
-            100,
-        )
-        .unwrap();
+        let (it, ok) = gmres(&mut apply, b.as_slice(), &mut x, 10, 1e-12, &mut used, 100).unwrap();
         assert!(ok && it <= 3, "{it} {ok}");
         for (x, e) in x.iter().zip(xs.iter()) {
             assert!((x - e).abs() < 1e-12, "{x} vs {e}");
         }
         // with restart 1 it still converges (a positive definite symmetric part)
         let mut used = 0;
-        let (_, ok, _) = gmres(
-            &mut apply,
-            None,
-            b.as_slice(),
-            &mut x,
-            1,
-            1e-10,
-            &mut used,
-            500,
-        )
-        .unwrap();
+        let (_, ok) = gmres(&mut apply, b.as_slice(), &mut x, 1, 1e-10, &mut used, 500).unwrap();
         assert!(ok);
         for (x, e) in x.iter().zip(xs.iter()) {
             assert!((x - e).abs() < 1e-9, "{x} vs {e}");
