@@ -127,7 +127,7 @@ fn parse() -> Result<Option<Args>, String> {
         controller: StepController::default(),
         mr_threshold: 1.0,
         mr_buffer: 1,
-        mr_max_refined: 0.25,
+        mr_max_refined: 0.1,
     };
     let mut it = std::env::args().skip(1);
     while let Some(flag) = it.next() {

@@ -34,7 +34,7 @@
 //! cargo run --release --example b30_statistic -- [--integrator rodas4|multirate]
 //!     [--rtol 1e-6] [--atol 1e-9] [--n 30] [--t-end 200] [--window 100] [--dt 0.25]
 //!     [--sub 1] [--batches 10] [--perturb 0] [--perturb-all SEED] [--no-state]
-//!     [--mr-buffer 1] [--mr-threshold 1] [--mr-max-refined 0.25]
+//!     [--mr-buffer 1] [--mr-threshold 1] [--mr-max-refined 0.1]
 //! cargo run --release --example b30_statistic -- --divergence 1e-10 --rtol 1e-8 --n 300
 //! cargo run --release --example b30_statistic -- --lyapunov --rtol 1e-9 --n 300
 //! ```
@@ -123,7 +123,7 @@ fn parse() -> Result<Option<Args>, String> {
         perturb_all: None,
         mr_buffer: 1,
         mr_threshold: 1.0,
-        mr_max_refined: 0.25,
+        mr_max_refined: 0.1,
         state: true,
         divergence: None,
         lyapunov: false,

@@ -15,7 +15,7 @@ pub const DEFAULT_MAX_MULTIRATE_STEPS: usize = 10_000_000;
 /// ```
 /// use stickslip::integrate::{MultirateOptions, Tolerances};
 /// let opts = MultirateOptions::new(Tolerances::new(1e-6, 1e-9)?);
-/// assert_eq!((opts.threshold, opts.buffer, opts.max_refined), (1.0, 1, 0.25));
+/// assert_eq!((opts.threshold, opts.buffer, opts.max_refined), (1.0, 1, 0.1));
 /// assert!(opts.validate().is_ok());
 /// let bad = MultirateOptions { max_refined: 1.5, ..opts };
 /// assert!(bad.validate().is_err());
@@ -50,7 +50,10 @@ pub struct MultirateOptions {
 }
 
 impl MultirateOptions {
-    /// `θ = 1`, one buffer cell, at most 25 % of the cells refined,
+    /// `θ = 1`, one buffer cell, at most 10 % of the cells refined (on B30
+    /// at N = 300 and 3000 as fast as 25 % or faster at rtol ≤ 1e-6, and far
+    /// more accurate at rtol 1e-7: docs/performance.md, "The refined
+    /// fraction"),
     /// `h0 = 1e-5`, refinement on, [`DEFAULT_MAX_MULTIRATE_STEPS`] for both limits.
     pub fn new(tol: Tolerances) -> Self {
         Self {
@@ -58,7 +61,7 @@ impl MultirateOptions {
             refine: true,
             threshold: 1.0,
             buffer: 1,
-            max_refined: 0.25,
+            max_refined: 0.1,
             h0: 1e-5,
             max_steps: DEFAULT_MAX_MULTIRATE_STEPS,
             max_substeps: DEFAULT_MAX_MULTIRATE_STEPS,
