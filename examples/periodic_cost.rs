@@ -22,6 +22,8 @@
 //!   also Newton–Picard shooting
 //!   ([`stickslip::periodic::shoot_newton_picard`], `ρ = 0.5`) and its
 //!   dominant multipliers (Ritz values of the final basis), `np_*` fields.
+//!   With `--orbit-only` only the plain period, the Newton–Krylov orbit and
+//!   its Arnoldi multipliers (mode `krylov-orbit`).
 //!
 //! The default mode also runs the monodromy with kink stepping
 //! ([`Rodas4Variational::with_kink_stepping`]: the steps end on the `v_rel = 0`
@@ -49,6 +51,7 @@
 //! cargo run --release --example periodic_cost -- --krylov --law lugre --n 30 --repeat 1
 //! cargo run --release --example periodic_cost -- --krylov --law lugre --n 30 --repeat 1 --forcing ew --diagnose
 //! cargo run --release --example periodic_cost -- --krylov --law lugre --n 30 --repeat 1 --newton-picard
+//! cargo run --release --example periodic_cost -- --krylov --law lugre --n 30 --repeat 1 --forcing ew --orbit-only
 //! ```
 
 use std::f64::consts::PI;
