@@ -51,9 +51,10 @@ pub struct MultirateOptions {
 
 impl MultirateOptions {
     /// `θ = 1`, one buffer cell, at most 10 % of the cells refined (on B30
-    /// at N = 300 and 3000 as fast as 25 % or faster at rtol ≤ 1e-6, and far
-    /// more accurate at rtol 1e-7: docs/performance.md, "The refined
-    /// fraction"),
+    /// at N = 300 and 3000: 0.4–1.15× the time of the former 25 % at the
+    /// same rtol, with ring-block errors up to 53× smaller; at N = 30 about
+    /// 1.2× the time, even at equal accuracy: docs/performance.md, "The
+    /// refined fraction"),
     /// `h0 = 1e-5`, refinement on, [`DEFAULT_MAX_MULTIRATE_STEPS`] for both limits.
     pub fn new(tol: Tolerances) -> Self {
         Self {
