@@ -316,6 +316,28 @@ fn check_windows<S: OdeWindow>(sys: &S, windows: &[(usize, usize)]) {
                 );
             }
         }
+        // the halo columns times halo rates: the entries of the full chain
+        // form towards the previous body (window cell 0) and the next body
+        // (window cell m − 1), which the window Jacobian leaves out
+        let rates = scrambled(s * (m + 2));
+        let mut got = vec![0.0; s * m];
+        assert!(sys.halo_rates_window(t, first, &buf, &rates, &mut got));
+        let mut want = vec![0.0; s * m];
+        let (r0, rl) = (cj.rows()[first % n], cj.rows()[(first + m - 1) % n]);
+        let (left, right) = (&rates[..s], &rates[s * (m + 1)..]);
+        want[1] += r0.v_xp * left[0] + r0.v_vp * left[1];
+        want[s * (m - 1) + 1] += rl.v_xn * right[0] + rl.v_vn * right[1];
+        if s == 3 {
+            want[1] += r0.v_zp * left[2];
+            want[s * (m - 1) + 2] += rl.z_vn * right[1];
+        }
+        for (c, (g, w)) in got.iter().zip(&want).enumerate() {
+            assert!(
+                (g - w).abs() <= 1e-12 * w.abs().max(1.0),
+                "halo rates window ({first},{m}) entry {c}: {g} vs {w}"
+            );
+        }
+        assert!(!sys.halo_rates_window(t, first, &buf, &rates[1..], &mut got));
     }
 }
 

@@ -350,6 +350,8 @@ pub struct MultirateRodas4 {
     ftw: Vec<f64>,
     kw: [Vec<f64>; 6],
     halo: Vec<f64>,
+    /// The halo's rates `ẏ` (the dense output's derivative), laid out as `yw`.
+    halo_rate: Vec<f64>,
     local: Option<Factors>,
 }
 
@@ -383,6 +385,7 @@ impl MultirateRodas4 {
             ftw: Vec::new(),
             kw: Default::default(),
             halo: Vec::new(),
+            halo_rate: Vec::new(),
             local: None,
         })
     }
@@ -462,6 +465,7 @@ impl MultirateRodas4 {
             &mut self.f0w,
             &mut self.ftw,
             &mut self.halo,
+            &mut self.halo_rate,
         ] {
             v.clear();
             v.resize(n + 2 * s, 0.0);
@@ -809,6 +813,7 @@ impl MultirateRodas4 {
             ftw,
             kw,
             halo,
+            halo_rate,
             stats,
             ..
         } = self;
@@ -864,13 +869,27 @@ impl MultirateRodas4 {
                     return Err(Error::StepSizeTooSmall { t: tau, h: hc });
                 }
                 if ft_dt > 0.5 * hc {
+                    // ∂F/∂t along the halo's motion: the explicit part (the
+                    // excitation) by a forward difference with the halo held
+                    // at τ, plus (∂F/∂y_halo) ẏ_halo exactly if the system
+                    // provides the halo columns; else the forward difference
+                    // with the halo moved (which straddles the |v_rel| kink
+                    // of a boundary contact at a reversal: docs/performance.md)
                     let dt = (f64::EPSILON * tau.abs().max(1e-5)).sqrt().min(0.5 * hc);
                     let dt = (tau + dt) - tau;
-                    halo[..w].copy_from_slice(&yw[..w]);
-                    ctx.fill(tau + dt, &mut halo[..w]);
-                    sys.rhs_window(tau + dt, first, &halo[..w], &mut ftw[..d]);
+                    sys.rhs_window(tau + dt, first, &yw[..w], &mut ftw[..d]);
                     for (dv, f) in ftw[..d].iter_mut().zip(&f0w[..d]) {
                         *dv = (*dv - f) / dt;
+                    }
+                    ctx.fill_rate(tau, &mut halo_rate[..w]);
+                    if !sys.halo_rates_window(tau, first, &yw[..w], &halo_rate[..w], &mut ftw[..d])
+                    {
+                        halo[..w].copy_from_slice(&yw[..w]);
+                        ctx.fill(tau + dt, &mut halo[..w]);
+                        sys.rhs_window(tau + dt, first, &halo[..w], &mut ftw[..d]);
+                        for (dv, f) in ftw[..d].iter_mut().zip(&f0w[..d]) {
+                            *dv = (*dv - f) / dt;
+                        }
                     }
                     ft_dt = dt;
                 }
@@ -1028,6 +1047,28 @@ impl Halo {
             hg,
             right_at: s * (m + 1),
             sides: [coefficients(left), coefficients(right)],
+        }
+    }
+
+    /// The halo cells' rates `dy/dt` of the dense output into `buf` (the
+    /// layout of [`Self::fill`]):
+    /// `(y₁ − y₀ + (1 − 2θ)(c₂ + θ c₃) + θ (1 − θ) c₃) / H`.
+    fn fill_rate(&self, tt: f64, buf: &mut [f64]) {
+        let s = self.s;
+        let theta = (tt - self.t) / self.hg;
+        for (side, at) in self.sides.iter().zip([0, self.right_at]) {
+            let out = &mut buf[at..at + s];
+            match side {
+                Some(v) => {
+                    for (o, &[a, b, c2, c3]) in out.iter_mut().zip(v) {
+                        *o = (b - a
+                            + (1.0 - 2.0 * theta) * (c2 + theta * c3)
+                            + theta * (1.0 - theta) * c3)
+                            / self.hg;
+                    }
+                }
+                None => out.fill(0.0),
+            }
         }
     }
 

@@ -415,6 +415,47 @@ impl<L: FrictionLaw> Kernel<'_, L> {
         }
     }
 
+    /// `dy += (∂F/∂y_halo) ẏ_halo` for the window of [`Self::rhs_window`]:
+    /// the two boundary contacts' columns of the chain Jacobian (those of
+    /// [`chain_contact_rows`] towards the halo bodies) times the halo rates
+    /// `ydot`, laid out as `y`.
+    fn window_halo_rates(
+        &self,
+        cyclic: bool,
+        first: usize,
+        y: &[f64],
+        ydot: &[f64],
+        dy: &mut [f64],
+    ) {
+        let s = self.stride;
+        let m = dy.len() / s;
+        for la in [0, m] {
+            let Some(j) = self.window_contact(cyclic, first, la) else {
+                continue;
+            };
+            let lb = la + 1;
+            let z = if s == 3 { y[s * la + 2] } else { 0.0 };
+            let st = ContactState::sliding(y[s * lb + 1] - y[s * la + 1]).with_z(z);
+            let p = self.laws[j].partials(&st);
+            let (n, k) = (self.loads[j], self.coupling[j]);
+            if la == 0 {
+                // halo a = left, window body b = 0 gets −q, q = n f(v_b − v_a, z_a) + k (x_b − x_a)
+                let mut rate = n * p.df_dv * ydot[1] + k * ydot[0];
+                if s == 3 {
+                    rate -= n * p.df_dz * ydot[2];
+                }
+                dy[1] += rate;
+            } else {
+                // window body a = m − 1 gets +q and owns z_j; halo b = right
+                let (xd, vd) = (ydot[s * lb], ydot[s * lb + 1]);
+                dy[s * (m - 1) + 1] += n * p.df_dv * vd + k * xd;
+                if s == 3 {
+                    dy[s * (m - 1) + 2] += p.dzdot_dv * vd;
+                }
+            }
+        }
+    }
+
     /// `∂F/∂y` of the window of [`Self::rhs_window`] with respect to its own
     /// bodies into `jac`, an open chain form of the window's bodies (the
     /// halo's columns left out).
@@ -642,6 +683,29 @@ macro_rules! chain_impls {
                     return false;
                 }
                 k.jacobian_window(self.is_cyclic(), first, y, jac);
+                true
+            }
+            fn halo_rates_window(
+                &self,
+                _t: f64,
+                first: usize,
+                y: &[f64],
+                ydot: &[f64],
+                dy: &mut [f64],
+            ) -> bool {
+                let k = self.kernel();
+                let s = k.stride;
+                let m = dy.len() / s;
+                if m == 0
+                    || dy.len() != s * m
+                    || m >= k.bodies()
+                    || first >= k.bodies()
+                    || y.len() != s * (m + 2)
+                    || ydot.len() != y.len()
+                {
+                    return false;
+                }
+                k.window_halo_rates(self.is_cyclic(), first, y, ydot, dy);
                 true
             }
             fn cell_kink(&self, cell: usize, t0: f64, t1: f64) -> Option<f64> {

@@ -355,6 +355,25 @@ pub trait OdeWindow: OdeJacobian {
     /// Returns `false` (writing nothing) if `jac` or `y` do not fit.
     fn jacobian_window(&self, t: f64, first: usize, y: &[f64], jac: &mut ChainJacobian) -> bool;
 
+    /// Adds `(∂F/∂y_halo) ẏ_halo` of the same window to `dy`: the halo's
+    /// columns, which [`Self::jacobian_window`] leaves out, times the halo's
+    /// rates `ydot` (laid out as `y`; only the two halo cells are read).
+    /// With it a multirate step forms the window's `∂F/∂t` exactly along the
+    /// halo's motion instead of by a difference quotient, which straddles the
+    /// `|v_rel|` kink of a contact at a velocity reversal. Returns `false`
+    /// (adding nothing) if the system does not provide it (the default) or
+    /// the lengths do not fit.
+    fn halo_rates_window(
+        &self,
+        _t: f64,
+        _first: usize,
+        _y: &[f64],
+        _ydot: &[f64],
+        _dy: &mut [f64],
+    ) -> bool {
+        false
+    }
+
     /// The first kink of cell `cell`'s right-hand side in time (a pulse edge
     /// of its excitation, [`Excitation::next_kink_of`](crate::excitation::Excitation::next_kink_of))
     /// strictly after `t0` and before `t1`, if any.
