@@ -53,8 +53,9 @@ impl MultirateOptions {
     /// `θ = 1`, one buffer cell, at most 10 % of the cells refined (on B30
     /// at N = 300 and 3000: 0.4–1.15× the time of the former 25 % at the
     /// same rtol, with ring-block errors up to 53× smaller; at N = 30 about
-    /// 1.2× the time, even at equal accuracy: docs/performance.md, "The
-    /// refined fraction"),
+    /// 1.2× the time, even at equal accuracy; measured with the former
+    /// forward-difference window `∂F/∂t`: docs/performance.md, "The refined
+    /// fraction"),
     /// `h0 = 1e-5`, refinement on, [`DEFAULT_MAX_MULTIRATE_STEPS`] for both limits.
     pub fn new(tol: Tolerances) -> Self {
         Self {
@@ -284,7 +285,13 @@ impl Factors {
 /// global step's 3rd-order dense output (`rodas.f` `CONTRO`). A window of
 /// the chain is an open chain: its Jacobian is the chain form of its own
 /// cells (the halo is a given function of time, so its columns go into the
-/// right-hand side, exactly), factored by the crate's condensation.
+/// right-hand side, exactly), factored by the crate's condensation. The
+/// window's `∂F/∂t` is the excitation's (a forward difference with the halo
+/// held) plus `(∂F/∂y_halo) ẏ_halo` with `ẏ_halo` the dense output's
+/// derivative, exact if the system provides
+/// [`OdeWindow::halo_rates_window`] (the chains do; otherwise a forward
+/// difference with the halo moved, which at a velocity reversal straddles
+/// the boundary contact's `|v_rel|` kink unseen by the error estimate).
 ///
 /// Step-size control of the global step: it is retried with `H/2` if more
 /// than a fraction `max_refined` of the cells have `e_i > θ` (the pulse
