@@ -415,6 +415,24 @@ impl<L: FrictionLaw> Kernel<'_, L> {
         }
     }
 
+    /// The partials, normal load and coupling stiffness of the window
+    /// contact between buffer bodies `la` and `la + 1` (`la = 0`: the left
+    /// halo and the window's first body), if the contact exists.
+    fn window_contact_partials(
+        &self,
+        cyclic: bool,
+        first: usize,
+        y: &[f64],
+        la: usize,
+    ) -> Option<(crate::friction::Partials, f64, f64)> {
+        let s = self.stride;
+        let j = self.window_contact(cyclic, first, la)?;
+        let lb = la + 1;
+        let z = if s == 3 { y[s * la + 2] } else { 0.0 };
+        let st = ContactState::sliding(y[s * lb + 1] - y[s * la + 1]).with_z(z);
+        Some((self.laws[j].partials(&st), self.loads[j], self.coupling[j]))
+    }
+
     /// `dy += (∂F/∂y_halo) ẏ_halo` for the window of [`Self::rhs_window`]:
     /// the two boundary contacts' columns of the chain Jacobian (those of
     /// [`chain_contact_rows`] towards the halo bodies) times the halo rates
@@ -430,14 +448,10 @@ impl<L: FrictionLaw> Kernel<'_, L> {
         let s = self.stride;
         let m = dy.len() / s;
         for la in [0, m] {
-            let Some(j) = self.window_contact(cyclic, first, la) else {
+            let Some((p, n, k)) = self.window_contact_partials(cyclic, first, y, la) else {
                 continue;
             };
             let lb = la + 1;
-            let z = if s == 3 { y[s * la + 2] } else { 0.0 };
-            let st = ContactState::sliding(y[s * lb + 1] - y[s * la + 1]).with_z(z);
-            let p = self.laws[j].partials(&st);
-            let (n, k) = (self.loads[j], self.coupling[j]);
             if la == 0 {
                 // halo a = left, window body b = 0 gets −q, q = n f(v_b − v_a, z_a) + k (x_b − x_a)
                 let mut rate = n * p.df_dv * ydot[1] + k * ydot[0];
@@ -472,14 +486,10 @@ impl<L: FrictionLaw> Kernel<'_, L> {
             r.v_v += -2.0 * self.damping * w;
         }
         for la in 0..=m {
-            let Some(j) = self.window_contact(cyclic, first, la) else {
+            let Some((p, n, k)) = self.window_contact_partials(cyclic, first, y, la) else {
                 continue;
             };
             let lb = la + 1;
-            let z = if s == 3 { y[s * la + 2] } else { 0.0 };
-            let st = ContactState::sliding(y[s * lb + 1] - y[s * la + 1]).with_z(z);
-            let p = self.laws[j].partials(&st);
-            let (n, k) = (self.loads[j], self.coupling[j]);
             let ends = ((la >= 1).then(|| la - 1), (lb <= m).then(|| lb - 1));
             chain_contact_rows(rows, ends, n, k, &p, s == 3);
         }
