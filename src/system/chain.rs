@@ -434,9 +434,10 @@ impl<L: FrictionLaw> Kernel<'_, L> {
     }
 
     /// `dy += (∂F/∂y_halo) ẏ_halo` for the window of [`Self::rhs_window`]:
-    /// the two boundary contacts' columns of the chain Jacobian (those of
-    /// [`chain_contact_rows`] towards the halo bodies) times the halo rates
-    /// `ydot`, laid out as `y`.
+    /// the two boundary contacts' entries of the chain form towards the halo
+    /// bodies (from [`chain_contact_rows`] on the contact's two rows, the ones
+    /// [`Self::jacobian_window`] leaves out) times the halo rates `ydot`, laid
+    /// out as `y`.
     fn window_halo_rates(
         &self,
         cyclic: bool,
@@ -446,25 +447,25 @@ impl<L: FrictionLaw> Kernel<'_, L> {
         dy: &mut [f64],
     ) {
         let s = self.stride;
+        let bristle = s == 3;
         let m = dy.len() / s;
         for la in [0, m] {
             let Some((p, n, k)) = self.window_contact_partials(cyclic, first, y, la) else {
                 continue;
             };
-            let lb = la + 1;
+            // the contact's rows a (buffer body la) and b (la + 1) in full
+            let mut pair = [super::ChainRow::default(); 2];
+            chain_contact_rows(&mut pair, (Some(0), Some(1)), n, k, &p, bristle);
             if la == 0 {
-                // halo a = left, window body b = 0 gets −q, q = n f(v_b − v_a, z_a) + k (x_b − x_a)
-                let mut rate = n * p.df_dv * ydot[1] + k * ydot[0];
-                if s == 3 {
-                    rate -= n * p.df_dz * ydot[2];
-                }
-                dy[1] += rate;
+                // left halo a, window body 0 = b: b's entries towards its previous body
+                let (h, r) = (&ydot[..s], &pair[1]);
+                dy[1] += r.v_xp * h[0] + r.v_vp * h[1] + if bristle { r.v_zp * h[2] } else { 0.0 };
             } else {
-                // window body a = m − 1 gets +q and owns z_j; halo b = right
-                let (xd, vd) = (ydot[s * lb], ydot[s * lb + 1]);
-                dy[s * (m - 1) + 1] += n * p.df_dv * vd + k * xd;
-                if s == 3 {
-                    dy[s * (m - 1) + 2] += p.dzdot_dv * vd;
+                // window body m − 1 = a, right halo b: a's entries towards its next body
+                let (h, r) = (&ydot[s * (m + 1)..s * (m + 2)], &pair[0]);
+                dy[s * (m - 1) + 1] += r.v_xn * h[0] + r.v_vn * h[1];
+                if bristle {
+                    dy[s * (m - 1) + 2] += r.z_vn * h[1];
                 }
             }
         }
